@@ -1,0 +1,52 @@
+# The course's commands. `make book` and `make test` each do the whole set-up
+# first (a virtual environment in .venv with requirements.txt), so on a new
+# machine they are the only two commands you need.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+HTML := _build/html
+# Kernels come from this environment, whatever else the machine has.
+export JUPYTER_PATH := $(abspath $(VENV))/share/jupyter
+export MPLBACKEND := Agg
+
+.PHONY: setup book test lab serve outputs bench clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -r requirements.txt
+	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (DQ8 course)"
+	touch $@
+
+## book: build the HTML book into _build/html (executes the notebooks, cached)
+book: $(STAMP)
+	$(BIN)/jupyter-book build . -W -n --keep-going
+	@echo "The book is at $(abspath $(HTML))/index.html (or run: make serve)"
+
+## test: build the book, then run every test (nbval, pytest, browser)
+test: book
+	bash .ci/install-chromium
+	$(BIN)/python -m pytest -n 2 --dist loadfile
+
+## lab: JupyterLab on the notebooks, with the course's kernel
+lab: $(STAMP)
+	$(BIN)/jupyter lab notebooks
+
+## serve: serve the built book on http://127.0.0.1:8000
+serve:
+	$(BIN)/python -m http.server 8000 --bind 127.0.0.1 --directory $(HTML)
+
+## outputs NB=notebooks/x.ipynb: re-execute a notebook and commit-ready strip it
+outputs: $(STAMP)
+	$(BIN)/python .ci/refresh_outputs.py $(or $(NB),$(wildcard notebooks/*.ipynb notebooks/*/*.ipynb))
+
+## bench: print execution, animation, page-size and build-time figures
+bench: $(STAMP)
+	$(BIN)/python .ci/bench.py
+
+clean:
+	rm -rf _build

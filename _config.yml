@@ -1,0 +1,55 @@
+# Jupyter Book 1.x configuration. Build with: make book
+title: "Optimization-based robot control with DQ Robotics"
+author: "The DQ8 executable book contributors"
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns: [.venv, _build, README.md, tests, robots, .ci, "**/.ipynb_checkpoints"]
+
+execute:
+  # Executed through jupyter-cache: a prose-only edit does not re-run a notebook.
+  execute_notebooks: cache
+  timeout: 300          # per cell, in seconds
+  allow_errors: false
+  run_in_temp: false    # each notebook runs in its own folder, as nbval runs it
+
+parse:
+  # This list replaces Jupyter Book's defaults: name every extension used.
+  myst_enable_extensions:
+    - amsmath
+    - dollarmath
+    - colon_fence
+    - deflist
+    - html_image
+    - substitution
+
+bibtex_bibfiles:
+  - book/references.bib
+
+# The repository, in one place: launch, repository and issue buttons use it.
+repository:
+  url: https://github.com/dq8-course/dq8-executable-book
+  path_to_book: ""
+  branch: main
+
+launch_buttons:
+  notebook_interface: jupyterlab
+  binderhub_url: https://mybinder.org
+  colab_url: https://colab.research.google.com
+
+html:
+  use_repository_button: true
+  use_issues_button: true
+  use_edit_page_button: false
+  use_download_button: true   # .ipynb and .md of each page, no network needed
+  home_page_in_navbar: true
+
+sphinx:
+  local_extensions:
+    offline_mathjax: book/_ext
+  config:
+    mathjax_path: mathjax/tex-chtml.js
+    nb_execution_raise_on_error: true
+    nb_execution_show_tb: true
+    bibtex_reference_style: author_year
+    html_show_sourcelink: false

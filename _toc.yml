@@ -1,0 +1,17 @@
+# Table of contents. Every notebook under notebooks/ must appear here
+# (tests/test_notebook_contract.py checks it).
+format: jb-book
+root: book/intro
+parts:
+  - caption: Lessons
+    chapters:
+      - file: notebooks/dq8_optimization_based_robot_control
+  - caption: Homework solutions
+    chapters:
+      - file: book/solutions
+        sections:
+          - file: notebooks/solutions/dq8_homework_solutions
+  - caption: About the course
+    chapters:
+      - file: book/running
+      - file: book/performance

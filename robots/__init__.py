@@ -1,0 +1,16 @@
+"""Robot models for the DQ Robotics course.
+
+Each model is a class with a static ``kinematics()`` method that returns a
+fresh ``DQ_SerialManipulatorDH``::
+
+    from robots import SevenDofPlanarRobotDH, VS050RobotDH
+
+    robot = SevenDofPlanarRobotDH.kinematics()
+
+The package also holds :func:`robots.animation.animate_robot`, the one
+animation helper every lesson uses.
+"""
+from robots.seven_dof_planar import SevenDofPlanarRobotDH
+from robots.vs050 import VS050RobotDH
+
+__all__ = ["SevenDofPlanarRobotDH", "VS050RobotDH"]
