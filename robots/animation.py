@@ -277,12 +277,20 @@ def animate_robot(robot, times, q_samples, *, limits, title="", view="top",
                 robot_artists.update(q_samples[k])
                 caption.set_text(f"{title}  t = {times[k]:.2f} s".strip())
                 writer.grab_frame()
-        html = page.read_text()
+        player = page.read_text()
     plt.close(fig)
+    duration = float(times[frames[-1]] - times[0])
+    # The caption states what the player must do; the browser tests hold
+    # the player to it (frame count, real-time playback).
+    html = (f'<div class="robot-animation" data-frames="{len(frames)}" '
+            f'data-interval-ms="{interval_ms:g}" data-duration-s="{duration:g}">\n'
+            f'{player}\n<p class="robot-animation-caption">{len(frames)} frames, '
+            f'{interval_ms:g} ms apart: {duration:g} s of simulated time, '
+            f'played in real time.</p>\n</div>')
     return RobotAnimation(
         html=html,
         frame_count=len(frames),
         interval_ms=interval_ms,
-        simulated_duration=float(times[frames[-1]] - times[0]),
+        simulated_duration=duration,
         render_seconds=time.perf_counter() - started,
     )
