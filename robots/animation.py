@@ -71,15 +71,19 @@ class RobotAnimation:
 
 
 def frame_poses(robot, q):
-    """The poses dqrobotics-pyplot draws for ``robot`` at ``q``, in order.
+    """The poses drawn for ``robot`` at ``q``, in order.
 
-    Reference frame, then the frame of each joint (``fkm(q, i)``), then the
-    effector (``fkm(q)``). Links join consecutive poses; joint cylinders sit
-    on every pose but the first and the last.
+    The reference frame, the frame of each joint, then the effector. Links
+    join consecutive poses; joint cylinders sit on every pose but the first
+    and the last. dqrobotics-pyplot takes the joint frames from
+    ``fkm(q, i)``, which for the last joint already includes the effector
+    (so it draws the last joint at the tool tip); the true joint frames are
+    ``reference * raw_fkm(q, i)``, used here.
     """
     n = robot.get_dim_configuration_space()
-    return ([robot.get_reference_frame()]
-            + [robot.fkm(q, i) for i in range(n)]
+    reference = robot.get_reference_frame()
+    return ([reference]
+            + [reference * robot.raw_fkm(q, i) for i in range(n)]
             + [robot.fkm(q)])
 
 
@@ -254,31 +258,33 @@ def animate_robot(robot, times, q_samples, *, limits, title="", view="top",
                                              frame_period, view)
     started = time.perf_counter()
     fig, ax = plt.subplots(figsize=figsize, dpi=dpi, layout="constrained")
-    horizontal, vertical = VIEWS[view]
-    ax.set(xlim=limits[0], ylim=limits[1], aspect="equal",
-           xlabel=f"{_AXIS_NAMES[horizontal]} [m]",
-           ylabel=f"{_AXIS_NAMES[vertical]} [m]")
-    ax.grid(True, linewidth=0.5, alpha=0.5)
-    if draw_scene is not None:
-        draw_scene(ax)
-    robot_artists = _RobotArtists(ax, robot, (horizontal, vertical),
-                                  frame_length, joint_radius, joint_height)
-    caption = ax.set_title(f"{title}  t = {times[-1]:.2f} s".strip())
+    try:
+        horizontal, vertical = VIEWS[view]
+        ax.set(xlim=limits[0], ylim=limits[1], aspect="equal",
+               xlabel=f"{_AXIS_NAMES[horizontal]} [m]",
+               ylabel=f"{_AXIS_NAMES[vertical]} [m]")
+        ax.grid(True, linewidth=0.5, alpha=0.5)
+        if draw_scene is not None:
+            draw_scene(ax)
+        robot_artists = _RobotArtists(ax, robot, (horizontal, vertical),
+                                      frame_length, joint_radius, joint_height)
+        caption = ax.set_title(f"{title}  t = {times[-1]:.2f} s".strip())
 
-    frames = range(0, len(times), stride)
-    interval_ms = 1000.0 * stride * (times[1] - times[0])
-    writer = _BlittingWriter(fps=1000.0 / interval_ms, embed_frames=True,
-                             default_mode="loop")
-    with tempfile.TemporaryDirectory() as folder:
-        page = Path(folder, "animation.html")
-        with writer.saving(fig, page, dpi=dpi):
-            writer.draw_background(moving=[*robot_artists.artists, caption])
-            for k in frames:
-                robot_artists.update(q_samples[k])
-                caption.set_text(f"{title}  t = {times[k]:.2f} s".strip())
-                writer.grab_frame()
-        player = page.read_text()
-    plt.close(fig)
+        frames = range(0, len(times), stride)
+        interval_ms = 1000.0 * stride * (times[1] - times[0])
+        writer = _BlittingWriter(fps=1000.0 / interval_ms, embed_frames=True,
+                                 default_mode="loop")
+        with tempfile.TemporaryDirectory() as folder:
+            page = Path(folder, "animation.html")
+            with writer.saving(fig, page, dpi=dpi):
+                writer.draw_background(moving=[*robot_artists.artists, caption])
+                for k in frames:
+                    robot_artists.update(q_samples[k])
+                    caption.set_text(f"{title}  t = {times[k]:.2f} s".strip())
+                    writer.grab_frame()
+            player = page.read_text()
+    finally:
+        plt.close(fig)   # also on failure: no figure is left behind
     duration = float(times[frames[-1]] - times[0])
     # The caption states what the player must do; the browser tests hold
     # the player to it (frame count, real-time playback).

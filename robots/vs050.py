@@ -22,9 +22,10 @@ class VS050RobotDH:
 
     Effector convention: ``kinematics()`` already attaches the homework's
     tool, a straight shaft of ``SHAFT_LENGTH`` = 0.20 m along the z axis of
-    the last joint frame. So ``fkm(q)`` is the pose of the shaft's tip, its
-    z axis points along the shaft, and ``fkm(q, 5)`` is the flange (the last
-    joint frame) where the shaft starts.
+    the last joint frame. So ``fkm(q)`` is the pose of the shaft's tip and
+    its z axis points along the shaft. The flange, where the shaft starts,
+    is ``raw_fkm(q, 5)`` (DQ Robotics' ``fkm(q, 5)`` of the last joint
+    already includes the effector, so it is the tip too).
 
     The homework's initial configuration is ``INITIAL_Q``.
     """

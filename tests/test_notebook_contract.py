@@ -1,0 +1,119 @@
+"""What every committed notebook must be, so that nbval's comparison means
+something and the repository stays light.
+
+Notebooks are found by glob under notebooks/, never listed by hand.
+"""
+import json
+import re
+from pathlib import Path
+
+import nbformat
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+NOTEBOOKS = sorted(p for p in (ROOT / "notebooks").rglob("*.ipynb")
+                   if ".ipynb_checkpoints" not in p.parts)
+IGNORE_OUTPUT = "nbval-ignore-output"
+# A committed notebook holds text outputs only; 200 kB is far above any of them.
+MAX_NOTEBOOK_BYTES = 200_000
+IMPORT_LINE = re.compile(r"^\s*(import\s|from\s+\S+\s+import\s)", re.M)
+
+
+def notebook_ids():
+    return [str(p.relative_to(ROOT)) for p in NOTEBOOKS]
+
+
+def code_cells(path):
+    return [c for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code"]
+
+
+def toc_files():
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
+    files = {toc["root"]}
+
+    def walk(entries):
+        for entry in entries or []:
+            if "file" in entry:
+                files.add(entry["file"])
+            walk(entry.get("sections"))
+            walk(entry.get("chapters"))
+
+    walk(toc.get("parts"))
+    walk(toc.get("chapters"))
+    return files
+
+
+def test_there_are_notebooks():
+    assert NOTEBOOKS, "no notebook found under notebooks/"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
+def test_notebook_is_in_the_table_of_contents(path):
+    name = str(path.relative_to(ROOT).with_suffix(""))
+    assert name in toc_files(), f"{name} is not in _toc.yml: add it, or the book leaves it out"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
+def test_committed_outputs_are_text_only(path):
+    assert path.stat().st_size < MAX_NOTEBOOK_BYTES, (
+        f"{path.name} is {path.stat().st_size} bytes: strip it with `make outputs NB={path}`")
+    for index, cell in enumerate(code_cells(path)):
+        for output in cell.get("outputs", []):
+            where = f"{path.name}, code cell {index}"
+            assert output["output_type"] != "error", f"{where} has an error output"
+            if output["output_type"] == "stream":
+                assert output["name"] == "stdout", f"{where} writes to stderr (a warning?)"
+            kinds = set(output.get("data", {}))
+            assert kinds <= {"text/plain"}, (
+                f"{where} carries {sorted(kinds - {'text/plain'})}: run `make outputs NB={path}`")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
+def test_outputs_come_from_one_run_in_order(path):
+    counts = [cell.get("execution_count") for cell in code_cells(path)]
+    assert counts == list(range(1, len(counts) + 1)), (
+        f"{path.name} was not executed top to bottom in a fresh kernel "
+        f"(execution counts {counts}): run `make outputs NB={path}`")
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
+def test_only_animation_cells_ignore_their_output(path):
+    for index, cell in enumerate(code_cells(path)):
+        animates = "animate_robot(" in cell.source
+        ignored = IGNORE_OUTPUT in cell.metadata.get("tags", [])
+        assert animates == ignored, (
+            f"{path.name}, code cell {index}: an animation cell (and only one) "
+            f"is tagged {IGNORE_OUTPUT}; jshtml's random ids never match")
+
+
+def install_cell_url():
+    url = yaml.safe_load((ROOT / "_config.yml").read_text())["repository"]["url"]
+    return f"git+{url}"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
+def test_install_cell_then_one_import_cell(path):
+    cells = code_cells(path)
+    install, imports, rest = cells[0].source, cells[1].source, cells[2:]
+    assert "%pip install" in install and "find_spec" in install, (
+        f"{path.name}: the first code cell must install what a hosted service lacks")
+    assert install_cell_url() in install, (
+        f"{path.name}: the install cell must fetch the robots package from "
+        f"repository.url in _config.yml ({install_cell_url()})")
+    assert not cells[0].get("outputs"), "in the prepared environment the install cell does nothing"
+    assert IMPORT_LINE.search(imports), f"{path.name}: the second code cell holds the imports"
+    for index, cell in enumerate(rest, start=2):
+        assert not IMPORT_LINE.search(cell.source), (
+            f"{path.name}, code cell {index} imports: keep every import in the imports cell")
+
+
+def test_every_notebook_has_the_same_install_cell():
+    installs = {code_cells(path)[0].source for path in NOTEBOOKS}
+    assert len(installs) == 1, "the notebooks' install cells differ"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
+def test_kernel_is_the_course_python(path):
+    metadata = json.loads(path.read_text())["metadata"]
+    assert metadata["kernelspec"]["name"] == "python3"
