@@ -43,13 +43,17 @@ html:
   use_edit_page_button: false
   use_download_button: true   # .ipynb and .md of each page, no network needed
   home_page_in_navbar: true
+  favicon: book/_static/favicon.svg
 
 sphinx:
   local_extensions:
     offline_mathjax: book/_ext
+    page_scripts: book/_ext
   config:
-    mathjax_path: mathjax/tex-chtml.js
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     bibtex_reference_style: author_year
     html_show_sourcelink: false
+    # pydata-sphinx-theme logs an error for an empty colour mode.
+    html_context:
+      default_mode: light

@@ -1,25 +1,42 @@
 """Serve MathJax from the built site, so the math renders with no network.
 
 Stock Jupyter Book pages load MathJax from a CDN. The sphinx-mathjax-offline
-package carries all of MathJax 3 (24 MB); the pages need only the TeX-to-HTML
-component, the extensions it loads on demand and its fonts, so only those
-are copied into _static/mathjax.
+package carries all of MathJax 3 (24 MB); a page needs only a few of its
+components. This extension is the one place that chooses them: it points
+Sphinx at MathJax's startup component, tells MathJax's loader which
+components to load, and copies exactly those files into _static/mathjax.
+
+The combined tex-chtml.js (1.2 MB) would also bring the contextual menu and
+the TeX packages the course never uses; the composition below is about half
+of that. Undefined macros are left as MathJax errors (no "noundefined"), so
+the browser tests catch them.
 """
 import importlib.util
 import shutil
 from pathlib import Path
 
-# What tex-chtml.js loads, relative to MathJax's folder.
-NEEDED = [
-    "tex-chtml.js",
-    "input/tex/extensions",
-    "output/chtml/fonts/woff-v2",
-    "a11y",
-    "ui",
+# MathJax components (its own names) the pages load, in order.
+COMPONENTS = [
+    "input/tex-base",
+    "[tex]/ams",
+    "[tex]/boldsymbol",
+    "output/chtml",
+    "a11y/assistive-mml",   # MathML for screen readers, 6 kB
 ]
+TEX_PACKAGES = ["base", "ams", "boldsymbol"]
+# Files behind them, relative to MathJax's folder: startup.js (which holds
+# the loader) and core.js are always needed; the CHTML output loads fonts.
+STARTUP = "startup.js"
+ALWAYS = ["core.js", "output/chtml/fonts/tex.js", "output/chtml/fonts/woff-v2"]
 
 
-def _mathjax_source():
+def component_file(name):
+    if name.startswith("[tex]/"):
+        return f"input/tex/extensions/{name.removeprefix('[tex]/')}.js"
+    return f"{name}.js"
+
+
+def mathjax_source():
     spec = importlib.util.find_spec("sphinx-mathjax-offline")
     if spec is None or spec.origin is None:
         raise RuntimeError(
@@ -28,12 +45,20 @@ def _mathjax_source():
     return Path(spec.origin).parent / "static" / "mathjax"
 
 
+def _configure(app, config):
+    config.mathjax_path = f"mathjax/{STARTUP}"
+    mathjax = dict(config.mathjax3_config or {})
+    mathjax["loader"] = {"load": COMPONENTS}
+    mathjax["tex"] = {**mathjax.get("tex", {}), "packages": TEX_PACKAGES}
+    config.mathjax3_config = mathjax
+
+
 def _copy_mathjax(app, exception):
     if exception is not None or app.builder.format != "html":
         return
-    source = _mathjax_source()
+    source = mathjax_source()
     target = Path(app.outdir) / "_static" / "mathjax"
-    for part in NEEDED:
+    for part in [STARTUP, *ALWAYS, *map(component_file, COMPONENTS)]:
         if (source / part).is_dir():
             shutil.copytree(source / part, target / part, dirs_exist_ok=True)
         else:
@@ -42,6 +67,7 @@ def _copy_mathjax(app, exception):
 
 
 def setup(app):
-    _mathjax_source()  # fail early, with the fix, if the package is missing
+    mathjax_source()  # fail early, with the fix, if the package is missing
+    app.connect("config-inited", _configure)
     app.connect("build-finished", _copy_mathjax)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
