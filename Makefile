@@ -9,7 +9,6 @@ STAMP := $(VENV)/.installed
 HTML := _build/html
 # Kernels come from this environment, whatever else the machine has.
 export JUPYTER_PATH := $(abspath $(VENV))/share/jupyter
-export MPLBACKEND := Agg
 
 .PHONY: setup book test lab serve outputs bench clean
 

@@ -4,7 +4,7 @@ author: "The DQ8 executable book contributors"
 copyright: "2026"
 logo: ""
 only_build_toc_files: true
-exclude_patterns: [.venv, _build, README.md, tests, robots, .ci, "**/.ipynb_checkpoints"]
+exclude_patterns: [.venv, _build, README.md, tests, robots, .ci, .pytest_cache, "**/.ipynb_checkpoints"]
 
 execute:
   # Executed through jupyter-cache: a prose-only edit does not re-run a notebook.
@@ -54,6 +54,8 @@ sphinx:
     nb_execution_show_tb: true
     bibtex_reference_style: author_year
     html_show_sourcelink: false
+    html_static_path: [book/_static]
+    html_css_files: [dq8.css]
     # pydata-sphinx-theme logs an error for an empty colour mode.
     html_context:
       default_mode: light

@@ -18,6 +18,7 @@ Use::
 """
 import base64
 import io
+import re
 import tempfile
 import time
 from dataclasses import dataclass
@@ -40,6 +41,23 @@ PYPLOT_FRAME_LENGTH = 0.1
 PYPLOT_JOINT_RADIUS = 0.02
 PYPLOT_JOINT_HEIGHT = 0.07
 _SIDES = 16  # polygons around each joint cylinder
+
+# matplotlib's player draws its buttons with Font Awesome 4 icons from a CDN,
+# so offline (a built book served locally, JupyterLab without internet) they
+# are blank and the page makes a request outside its site. Plain glyphs that
+# common fonts carry take their place.
+_CDN_STYLESHEET = re.compile(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">\s*')
+_BUTTON_GLYPHS = {
+    "fa fa-minus": "\u2212",                      # slower
+    "fa fa-fast-backward": "\u21e4",              # first frame
+    "fa fa-step-backward": "\u25c1",              # previous frame
+    "fa fa-play fa-flip-horizontal": "\u25c0",    # play backwards
+    "fa fa-pause": "\u275a\u275a",               # pause
+    "fa fa-play": "\u25b6",                       # play
+    "fa fa-step-forward": "\u25b7",               # next frame
+    "fa fa-fast-forward": "\u21e5",               # last frame
+    "fa fa-plus": "+",                           # faster
+}
 
 
 @dataclass
@@ -156,10 +174,11 @@ class _BlittingWriter(HTMLWriter):
     labels, grid and scene are laid out and drawn again each time. Here they
     are drawn once into a background; a frame restores it, draws only the
     moving artists, and stores the image as a palette PNG. A line drawing has
-    few colours, so 32 keep it visually unchanged at a quarter of the bytes.
+    few colours: 64 keep the grid and faint shading (32 lose them) at about
+    a third of the bytes of a full-colour PNG.
     """
 
-    PALETTE_COLOURS = 32
+    PALETTE_COLOURS = 64
 
     def draw_background(self, moving):
         # Fix the layout first: a layout engine would move the axes later.
@@ -192,6 +211,17 @@ class _BlittingWriter(HTMLWriter):
                 f"{len(self._saved_frames)} frames. Use a larger frame_period "
                 f"or a smaller figsize/dpi.")
         self._saved_frames.append(frame)
+
+
+def _offline_player(player):
+    """matplotlib's player page without its CDN stylesheet and icon font."""
+    player, removed = _CDN_STYLESHEET.subn("", player)
+    for icon, glyph in _BUTTON_GLYPHS.items():
+        player = player.replace(f'<i class="{icon}"></i>', glyph)
+    if removed != 1 or '<i class="fa' in player:
+        raise RuntimeError("matplotlib's animation player markup has changed; "
+                           "update _CDN_STYLESHEET and _BUTTON_GLYPHS in robots/animation.py")
+    return player
 
 
 def _check_inputs(robot, times, q_samples, frame_period, view):
@@ -282,7 +312,7 @@ def animate_robot(robot, times, q_samples, *, limits, title="", view="top",
                     robot_artists.update(q_samples[k])
                     caption.set_text(f"{title}  t = {times[k]:.2f} s".strip())
                     writer.grab_frame()
-            player = page.read_text()
+            player = _offline_player(page.read_text())
     finally:
         plt.close(fig)   # also on failure: no figure is left behind
     duration = float(times[frames[-1]] - times[0])

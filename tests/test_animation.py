@@ -44,6 +44,16 @@ def test_frames_are_every_stride_th_sample_and_play_in_real_time():
     assert "101 frames" in repr(animation) and "<" not in repr(animation)
 
 
+def test_the_player_needs_nothing_from_outside_the_page():
+    # matplotlib's player would fetch Font Awesome 4 from a CDN for its icons.
+    robot = SevenDofPlanarRobotDH.kinematics()
+    times, q = trajectory(robot, samples=21)
+    html = animate_robot(robot, times, q, limits=LIMITS, frame_period=0.05).html
+    assert not re.search(r"(src|href)=\"(https?:)?//", html)
+    assert "font-awesome" not in html and '<i class="fa' not in html
+    assert html.count("<button") == 9 and "\u25b6" in html   # Play shows a glyph
+
+
 def test_the_figure_is_closed_so_no_still_image_follows():
     robot = SevenDofPlanarRobotDH.kinematics()
     times, q = trajectory(robot, samples=21)
