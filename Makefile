@@ -21,8 +21,18 @@ $(STAMP): requirements.txt pyproject.toml
 	$(BIN)/python -m ipykernel install --sys-prefix --name python3 --display-name "Python 3 (DQ8 course)"
 	touch $@
 
+# jupyter-cache keys a notebook on its own code cells only, and Sphinx re-reads
+# only changed files: when the code the notebooks import changes, drop both
+# the execution cache and Sphinx's environment, so every notebook runs again.
+IMPORTED_CODE := $(wildcard robots/*.py notebooks/*/*.py)
+CODE_STAMP := _build/.imported-code
+
+$(CODE_STAMP): $(IMPORTED_CODE)
+	rm -rf _build/.jupyter_cache _build/.doctrees
+	mkdir -p _build && touch $@
+
 ## book: build the HTML book into _build/html (executes the notebooks, cached)
-book: $(STAMP)
+book: $(STAMP) $(CODE_STAMP)
 	$(BIN)/jupyter-book build . -W -n --keep-going
 	@echo "The book is at $(abspath $(HTML))/index.html (or run: make serve)"
 

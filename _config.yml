@@ -52,6 +52,7 @@ sphinx:
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
+    nb_merge_streams: true
     bibtex_reference_style: author_year
     html_show_sourcelink: false
     html_static_path: [book/_static]

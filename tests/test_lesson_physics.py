@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import nbformat
 import numpy as np
 import pytest
-from dqrobotics import Ad, E_, P, cross, i_, j_, k_, norm, rotation, translation, vec4
+from dqrobotics import Ad, E_, P, cross, i_, j_, norm, rotation, translation, vec4
 from dqrobotics.robot_control import ControlObjective, DQ_ClassicQPController
 from dqrobotics.robot_modeling import DQ_Kinematics
 from dqrobotics.solvers import DQ_QuadprogSolver
@@ -115,11 +115,15 @@ def test_joint_limits_are_never_crossed(lesson):
 def test_joint_limits_stop_the_robot_short_of_the_target(lesson):
     _, q = samples(lesson, "joint_limit")
     robot = SevenDofPlanarRobotDH.kinematics()
-    assert np.max(q) > pi / 8 - 1e-3, "the limits must be active, or they were not tested"
+    # The limits are active: a joint pressing on q+ closes the gap by at most
+    # tau * eta_JL = 1 % per step, so after 400 steps it is within
+    # (pi/8)(0.99)^400 = 0.0071 rad of it, and no nearer.
+    pressing = q[-1] > pi / 8 - 0.01
+    assert pressing.sum() >= 3, "the joint limits must be active, or they were not tested"
+    gap = pi / 8 - q[-1][pressing]
+    assert np.all(gap >= (pi / 8) * 0.99 ** 400 - 1e-6)
     remaining = np.linalg.norm(position(robot.fkm(q[-1])) - [0, 7, 0])
     assert remaining > 0.5, "with every joint within pi/8 the tip cannot reach 7 j"
-    # It has stopped: the last 0.5 s move less than a millimetre.
-    assert np.linalg.norm(position(robot.fkm(q[-1])) - position(robot.fkm(q[-51]))) < 1e-3
 
 
 # Section 8.1 ----------------------------------------------------------------

@@ -1,0 +1,226 @@
+"""DQ8 homework, part 1: keep the VS050's tool tip inside a 5 cm cube.
+
+Run ``python vs050_plane_constraints.py --help`` for the options.
+
+The task. A translation controller (tau = 0.01 s) takes the tip of the 20 cm
+shaft to four targets in order, 4 s of simulated time each:
+0.60 i + 0.08 k, 0.20 i + 0.15 k, 0.45 i + 0.08 k and 0.45 i + 0.0 k.
+Six planes bound a cube of side 5 cm centred at p1 = 0.45 i + 0.08 k, and one
+point-to-plane VFI per plane keeps the tip inside it. The first, second and
+fourth targets lie outside the cube, so the tip can only get as close as the
+cube allows: it ends at the cube's point nearest to the target. The third is
+the cube's centre and is reached.
+
+The planes. A plane is the dual quaternion pi = n + E_ d, with n its unit
+normal and d = <n, p> for any point p of the plane. The signed distance of a
+point t to it, <t, n> - d, is positive on the side n points to. With every
+normal pointing into the cube, "inside" means all six distances >= 0: the
+cube is the intersection of six half-spaces. For the face x = 0.425 the
+inward normal is +i (d = 0.425); for the opposite face x = 0.475 it is -i
+and d = <-i, 0.475 i> = -0.475. The other four follow the same pattern.
+
+The VFI. Outside a plane is a restricted zone with d_safe = 0, so the
+distance d may shrink at most exponentially: d_dot >= -eta_d d. With
+d_dot = J_d qdot, each plane contributes the row -J_d qdot <= eta_d d.
+
+The parameters (DEFAULTS) and why. "Smooth" is measured on the control
+signal u: its largest change from one step to the next away from the target
+switches (where the set-point jumps and u must jump with it), the peak joint
+speed, and whether the tip ever crosses a face.
+- VFI gain eta_d = 5 /s. It does more than brake at a face: every motion
+  inside the cube approaches some face, and the tip may approach a face at
+  distance d no faster than eta_d d, so eta_d sets the speed of the whole
+  task. The tip glides onto a face with time constant 1/eta_d = 0.2 s and is
+  within exp(-20) of it after a 4 s segment. In discrete time each step may
+  close at most tau eta_d = 5 % of the remaining distance, so the tip never
+  overshoots (measured: the smallest distance to a face stays positive). With
+  eta_d = 1/tau = 100 the tip is stopped in a single step: the joint
+  velocities jump by about 1 rad/s in one step and the tip crosses a face by
+  about 6 micrometres. With eta_d = 1 the tip is still about 1 mm short of the
+  cube's faces when a segment ends.
+- gain eta = 4 /s. Where no constraint holds it back the task error decays
+  like exp(-eta t): a time constant of 0.25 s, 16 of them per segment. Here
+  the VFIs, not the gain, limit the speed (eta_d d is the slower of the two
+  for targets beyond a face), so a larger gain changes little; 4 is chosen
+  because the entry-sphere task needs it (see that script) and one set of
+  parameters serves both tasks.
+- damping lambda = 0.01. DQ Robotics puts lambda I next to J^T J in the QP's
+  Hessian. It cannot be zero: J^T J of a 3-D task on 6 joints has rank 3, and
+  quadprog rejects a Hessian that is not positive definite. It also selects,
+  among the many joint velocities that give the same tip velocity, a small
+  one. The damping scales the rate of convergence along each singular
+  direction of the task Jacobian by sigma^2 / (sigma^2 + lambda). The tip's
+  translation Jacobian keeps its singular values sigma between about 0.24 and
+  0.72 m/rad on these paths, so with lambda = 0.01 no direction keeps less
+  than 84 % of its rate. A damping of 1, as for the lesson's robot with 1 m
+  links, would leave the slowest direction about 5 % of it, and the targets
+  far from reached after 4 s.
+Measured with these values: peak joint speed 0.8 rad/s, largest step of u
+away from the switches 0.04 rad/s, every segment ends within a micrometre of
+its expected point.
+"""
+from dataclasses import dataclass
+
+import matplotlib.pyplot as plt
+import numpy as np
+from dqrobotics import E_, i_, j_, k_, translation, vec4
+from dqrobotics.robot_modeling import DQ_Kinematics
+from dqrobotics.utils import DQ_Geometry
+
+from homework_tolerances import CONSTRAINT_TOLERANCE, END_POINT_TOLERANCE
+from robots import VS050RobotDH
+from vs050_common import (ControlParameters, Simulation, mark_segments,
+                          plot_task_error, position, run_script,
+                          simulate_targets)
+
+#: The chosen parameters (see the module docstring).
+DEFAULTS = ControlParameters(gain=4.0, damping=0.01, vfi_gain=5.0)
+#: Centre of the cube [m].
+CUBE_CENTRE = 0.45 * i_ + 0.08 * k_
+#: Half of the cube's side [m].
+CUBE_HALF_SIDE = 0.025
+#: The four targets, in order [m].
+TARGETS = (0.60 * i_ + 0.08 * k_,
+           0.20 * i_ + 0.15 * k_,
+           0.45 * i_ + 0.08 * k_,
+           0.45 * i_ + 0.0 * k_)
+
+
+def cube_planes(centre=CUBE_CENTRE, half_side=CUBE_HALF_SIDE):
+    """The six faces of an axis-aligned cube as planes with inward normals.
+
+    :returns: a list of (name, plane) pairs, the plane ``n + E_ d``.
+    """
+    planes = []
+    for axis, name in ((i_, "x"), (j_, "y"), (k_, "z")):
+        for sign, side in ((1.0, "min"), (-1.0, "max")):
+            normal = sign * axis
+            # The face lies half a side from the centre, against the normal.
+            point = centre - half_side * normal
+            d = float(np.dot(vec4(normal), vec4(point)))
+            planes.append((f"{name} {side}", normal + E_ * d))
+    return planes
+
+
+def nearest_cube_point(target, centre=CUBE_CENTRE, half_side=CUBE_HALF_SIDE):
+    """The point of the cube nearest to ``target`` (an (x, y, z) array)."""
+    c = position(centre)
+    return np.clip(target, c - half_side, c + half_side)
+
+
+def plane_constraint(robot, planes, vfi_gain):
+    """``constraint(q)`` for :func:`simulate_targets`: one VFI per plane.
+
+    Row of plane pi: -J_d qdot <= eta_d d, with d the tip's signed distance
+    to pi and J_d its Jacobian. Returns (W, w, the six distances).
+    """
+    def constraint(q):
+        x = robot.fkm(q)
+        t = translation(x)
+        Jt = DQ_Kinematics.translation_jacobian(robot.pose_jacobian(q), x)
+        rows, distances = [], []
+        for _, plane in planes:
+            rows.append(-DQ_Kinematics.point_to_plane_distance_jacobian(Jt, t, plane))
+            distances.append(DQ_Geometry.point_to_plane_distance(t, plane))
+        distances = np.array(distances)
+        return np.vstack(rows), vfi_gain * distances, distances
+    return constraint
+
+
+@dataclass
+class PlaneSimulation(Simulation):
+    """A :class:`Simulation` with the cube it was run against.
+
+    ``distances[:, p]`` is the tip's signed distance to ``planes[p]`` [m].
+    """
+
+    plane_names: list
+    planes: list             #: the six planes, dual quaternions
+    expected_ends: np.ndarray  #: (4, 3) nearest cube point to each target
+
+
+def simulate(parameters=DEFAULTS):
+    """Run the whole task (four targets, 16 s) and return a PlaneSimulation."""
+    robot = VS050RobotDH.kinematics()
+    named_planes = cube_planes()
+    run = simulate_targets(robot, VS050RobotDH.INITIAL_Q, TARGETS,
+                           plane_constraint(robot, named_planes, parameters.vfi_gain),
+                           parameters)
+    return PlaneSimulation(
+        **vars(run),
+        plane_names=[name for name, _ in named_planes],
+        planes=[plane for _, plane in named_planes],
+        expected_ends=np.array([nearest_cube_point(t) for t in run.targets]),
+    )
+
+
+def end_errors(simulation):
+    """Distance of the tip from each segment's expected end point [m]."""
+    return np.linalg.norm(simulation.tip[simulation.segment_ends]
+                          - simulation.expected_ends, axis=1)
+
+
+def plot_plane_distances(simulation, axes):
+    """Draw the tip's signed distance to each plane, one plane per axes."""
+    for p, ax in enumerate(np.ravel(axes)):
+        ax.plot(simulation.time, 1e3 * simulation.distances[:, p], color="C0")
+        ax.axhline(0.0, color="k", linewidth=1)
+        mark_segments(ax, simulation)
+        ax.set(title=f"face {simulation.plane_names[p]}",
+               ylim=(-5, 55), xlim=(simulation.time[0], simulation.time[-1]))
+        ax.grid(True, linewidth=0.5, alpha=0.5)
+    for ax in np.asarray(axes)[-1]:
+        ax.set_xlabel("time [s]")
+    for ax in np.asarray(axes)[:, 0]:
+        ax.set_ylabel("distance [mm]")
+
+
+def plot_end_point_distance(simulation, ax):
+    """Draw the tip's distance to the expected end point of each segment."""
+    expected = simulation.expected_ends[simulation.target_index]
+    ax.plot(simulation.time, 1e3 * np.linalg.norm(simulation.tip - expected, axis=1),
+            color="k", linewidth=1.5)
+    mark_segments(ax, simulation)
+    ax.set(xlabel="time [s]", ylabel="tip - nearest cube point [mm]",
+           xlim=(simulation.time[0], simulation.time[-1]), ylim=(0, None))
+    ax.grid(True, linewidth=0.5, alpha=0.5)
+
+
+def make_figures(simulation):
+    """The homework's two figures, by file stem."""
+    error_figure, (ax, end_ax) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True,
+                                              layout="constrained")
+    plot_task_error(simulation, ax)
+    ax.set(title="Plane constraints: task error", xlabel=None)
+    plot_end_point_distance(simulation, end_ax)
+    end_ax.set_title("Distance to the cube's point nearest to the target")
+    distance_figure, axes = plt.subplots(2, 3, figsize=(9, 5), sharex=True,
+                                         sharey=True, layout="constrained")
+    plot_plane_distances(simulation, axes)
+    distance_figure.suptitle("Signed distance of the tool tip to each face "
+                             "(inward normals: inside is positive)")
+    return {"vs050_plane_task_error": error_figure,
+            "vs050_plane_distances": distance_figure}
+
+
+def summarize(simulation):
+    """A few lines saying what the run did."""
+    p = simulation.parameters
+    worst = simulation.distances.min()
+    lines = [f"gain {p.gain:g}, damping {p.damping:g}, VFI gain {p.vfi_gain:g}",
+             f"smallest signed distance to a face: {1e6 * worst:+.4f} um "
+             f"(allowed: >= -{1e6 * CONSTRAINT_TOLERANCE:g} um)"]
+    for s, error in enumerate(end_errors(simulation)):
+        lines.append(f"segment {s + 1}: tip {1e6 * error:.3f} um from its expected "
+                     f"end point {simulation.expected_ends[s]} "
+                     f"(allowed: {1e3 * END_POINT_TOLERANCE:g} mm)")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    run_script(__doc__.splitlines()[0], DEFAULTS,
+               simulate, make_figures, summarize, argv)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,809 @@
+"""The built book, read in Chromium as a reader reads it.
+
+Every page of ``_toc.yml`` is served from ``_build/html`` on 127.0.0.1 and
+opened in Debian's Chromium (through Playwright, never a downloaded browser).
+For each page the tests check that it loads without JavaScript or console
+errors and without asking anything of the network, that its math is typeset,
+that its images load and its internal links resolve, that the launch,
+download and repository buttons point where ``_config.yml`` says, and that at
+phone width nothing runs off the screen; they save a laptop and a phone
+screenshot into ``_build/screenshots``. Every animation (the ``div``
+``robot-animation`` that ``robots.animation.animate_robot`` writes) is
+played: its controls work, Pause stops it, and it plays the number of frames
+and at the speed its caption states, in real time.
+
+Run ``make book`` first; ``make test`` does both.
+"""
+import functools
+import http.server
+import json
+import math
+import os
+import re
+import struct
+import threading
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import unquote, urlsplit
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+HTML = ROOT / "_build" / "html"
+SCREENSHOTS = ROOT / "_build" / "screenshots"
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+INSTALL_CHROMIUM = "install Debian's chromium: apt-get install chromium"
+LAPTOP = {"width": 1366, "height": 768}
+PHONE = {"width": 390, "height": 844}
+
+# What may happen without failing a test, each with the reason it is harmless.
+# Keys are regular expressions (re.search) on the URL or the message. The book
+# is meant to work offline and cleanly, so all three are empty.
+HARMLESS_EXTERNAL_REQUESTS = {}
+HARMLESS_CONSOLE_ERRORS = {}
+HARMLESS_PAGE_ERRORS = {}
+
+# Real-time playback: how long to measure, and how far off it may be.
+MEASURE_MS = 1200
+TIMING_TOLERANCE = 0.25
+PAUSE_WATCH_MS = 600
+# The player's buttons, by the method their onclick calls.
+PLAYER_METHODS = ["play_animation", "pause_animation", "reverse_animation",
+                  "first_frame", "previous_frame", "next_frame", "last_frame",
+                  "slower", "faster"]
+
+
+# ---------------------------------------------------------------- the book --
+
+def _toc_files():
+    """The pages of the book, in order: ``file:`` entries of ``_toc.yml``."""
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
+    files = []
+
+    def add(entry):
+        if "file" in entry:
+            files.append(re.sub(r"\.(md|ipynb)$", "", entry["file"]))
+        if "glob" in entry:
+            for source in sorted(ROOT.glob(entry["glob"])):
+                if source.suffix in (".md", ".ipynb"):
+                    files.append(source.relative_to(ROOT).with_suffix("").as_posix())
+        for key in ("parts", "chapters", "sections", "subtrees", "entries"):
+            for child in entry.get(key) or []:
+                add(child)
+
+    add({"file": toc["root"], **{k: v for k, v in toc.items() if k != "root"}})
+    return files
+
+
+def _config():
+    return yaml.safe_load((ROOT / "_config.yml").read_text())
+
+
+PAGES = _toc_files()
+_STEMS = [Path(f).name for f in PAGES]
+SHOT_NAMES = {f: (Path(f).name if _STEMS.count(Path(f).name) == 1 else f.replace("/", "-"))
+              for f in PAGES}
+
+
+def _is_notebook(file):
+    return (ROOT / f"{file}.ipynb").is_file()
+
+
+def _source_markdown(file):
+    """The prose of a page's source, without its code blocks and inline code."""
+    if _is_notebook(file):
+        cells = json.loads((ROOT / f"{file}.ipynb").read_text())["cells"]
+        text = "\n\n".join("".join(c["source"]) for c in cells
+                           if c["cell_type"] == "markdown")
+    else:
+        text = (ROOT / f"{file}.md").read_text()
+    # Fenced blocks go, except math directives.
+    text = re.sub(r"^[ \t]*(`{3,}|~{3,})(?![ \t]*\{math\})[^\n]*\n.*?^[ \t]*\1[ \t]*$", "",
+                  text, flags=re.S | re.M)
+    return re.sub(r"`[^`\n]+`", "", text)
+
+
+_MATH_IN_SOURCE = re.compile(
+    r"\$\$|\$[^$\s](?:[^$\n]*[^$\s])?\$(?!\d)|\{math\}|\\begin\{|\\\(|\\\[")
+
+
+def _source_has_math(file):
+    return bool(_MATH_IN_SOURCE.search(_source_markdown(file)))
+
+
+def _repository():
+    """(url, org, repo, branch, path prefix) from ``repository:`` in _config.yml."""
+    repository = _config().get("repository") or {}
+    url = (repository.get("url") or "").rstrip("/")
+    match = re.fullmatch(r"https://github\.com/([^/]+)/([^/]+?)(?:\.git)?", url)
+    assert match, f"repository.url in _config.yml is not a GitHub repository: {url!r}"
+    prefix = (repository.get("path_to_book") or "").strip("/")
+    return url, match[1], match[2], repository.get("branch") or "main", prefix
+
+
+@functools.lru_cache(maxsize=None)
+def _ids_in(html_file):
+    """Every id (and a@name) in a built HTML file."""
+    class Collector(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.ids = set()
+
+        def handle_starttag(self, tag, attrs):
+            for name, value in attrs:
+                if value and (name == "id" or (name == "name" and tag == "a")):
+                    self.ids.add(value)
+
+    collector = Collector()
+    collector.feed(Path(html_file).read_text(errors="replace"))
+    return frozenset(collector.ids)
+
+
+def _png_size(path):
+    with open(path, "rb") as png:
+        head = png.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return struct.unpack(">II", head[16:24])
+
+
+def _harmless(text, allowed):
+    return any(re.search(pattern, text) for pattern in allowed)
+
+
+# ------------------------------------------------------- server and browser --
+
+class _QuietHandler(http.server.SimpleHTTPRequestHandler):
+    def log_message(self, format, *args):
+        pass
+
+
+class _QuietServer(http.server.ThreadingHTTPServer):
+    daemon_threads = True
+
+    def handle_error(self, request, client_address):
+        pass  # a browser that drops a connection is not a test failure
+
+
+@pytest.fixture(scope="module")
+def site():
+    """``_build/html`` served on 127.0.0.1 (a free port); yields its base URL."""
+    if not (HTML / "index.html").is_file():
+        pytest.fail(f"{HTML / 'index.html'} is missing: build the book first with "
+                    f"`make book` (or run `make test`, which builds it).")
+    handler = functools.partial(_QuietHandler, directory=str(HTML))
+    server = _QuietServer(("127.0.0.1", 0), handler)
+    thread = threading.Thread(target=server.serve_forever, daemon=True)
+    thread.start()
+    try:
+        yield f"http://127.0.0.1:{server.server_address[1]}"
+    finally:
+        server.shutdown()
+        server.server_close()
+        thread.join(timeout=5)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Debian's Chromium, headless. Missing or broken, it is a failure."""
+    if not os.access(CHROMIUM, os.X_OK):
+        pytest.fail(f"No Chromium at {CHROMIUM}: {INSTALL_CHROMIUM}")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError as error:
+        pytest.fail(f"Playwright for Python is missing ({error}); run `make setup`.")
+    with sync_playwright() as playwright:
+        try:
+            chromium = playwright.chromium.launch(
+                executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+        except Exception as error:  # noqa: BLE001 - any launch failure
+            pytest.fail(f"Chromium at {CHROMIUM} did not start ({error}); "
+                        f"{INSTALL_CHROMIUM}")
+        try:
+            yield chromium
+        finally:
+            chromium.close()
+
+
+class Tab:
+    """One page opened in its own browser context, with everything it did.
+
+    Every request is recorded; those that would leave 127.0.0.1 are recorded
+    and aborted (so nothing waits on a network that is not there).
+    """
+
+    def __init__(self, browser, site, file, viewport):
+        self.file = file
+        self.origin = site
+        self.requests = []          # every URL the page asked for
+        self.external = []          # those that leave 127.0.0.1
+        self.failed = []            # local resources that did not answer 200
+        self.console_errors = []
+        self.page_errors = []
+        self.context = browser.new_context(viewport=viewport, service_workers="block")
+        self.context.set_default_timeout(20_000)
+        self.context.on("request", self._on_request)
+        self.context.route("**/*", self._route)
+        self.page = self.context.new_page()
+        self.page.on("console", self._on_console)
+        self.page.on("pageerror", lambda error: self.page_errors.append(str(error)))
+        self.page.on("websocket", lambda ws: self._on_request_url(ws.url))
+        self.page.on("response", self._on_response)
+        self.url = f"{site}/{file}.html"
+        self.response = self.page.goto(self.url, wait_until="load")
+        self.ready_problems = self._settle()
+
+    def _local(self, url):
+        return url.startswith(self.origin + "/") or url == self.origin
+
+    def _on_request_url(self, url):
+        self.requests.append(url)
+        if not self._local(url) and urlsplit(url).scheme not in ("data", "blob", "about"):
+            self.external.append(url)
+
+    def _on_request(self, request):
+        self._on_request_url(request.url)
+
+    def _route(self, route):
+        if self._local(route.request.url):
+            route.continue_()
+        else:
+            route.abort("blockedbyclient")
+
+    def _on_response(self, response):
+        if self._local(response.url) and response.status >= 400:
+            self.failed.append(f"{response.status} {response.url}")
+
+    def _on_console(self, message):
+        if message.type == "error":
+            where = message.location or {}
+            self.console_errors.append(
+                f"{message.text} (at {where.get('url', '?')}:{where.get('lineNumber', '?')})")
+
+    def _settle(self):
+        """Wait for what a reader waits for: MathJax, then the players' frames."""
+        problems = []
+        if self.page.evaluate("!!document.querySelector('script[src*=\"mathjax\" i]')"):
+            try:
+                self.page.wait_for_function(
+                    "() => window.MathJax && MathJax.startup && MathJax.startup.promise",
+                    timeout=20_000)
+                self.page.evaluate("() => MathJax.startup.promise.then(() => true)")
+            except Exception as error:  # noqa: BLE001
+                problems.append(f"MathJax did not start: {error}")
+        try:
+            self.page.wait_for_function(
+                "() => [...document.querySelectorAll('img[id^=\"_anim_img\"]')]"
+                ".every(img => img.getAttribute('src'))", timeout=10_000)
+        except Exception as error:  # noqa: BLE001
+            problems.append(f"an animation player never showed a frame: {error}")
+        return problems
+
+    def new_errors_since(self, mark):
+        console, page = mark
+        return (self.console_errors[console:], self.page_errors[page:])
+
+    def mark(self):
+        return (len(self.console_errors), len(self.page_errors))
+
+    def close(self):
+        self.context.close()
+
+
+@pytest.fixture(scope="module")
+def tabs(browser, site):
+    """Opens each page once per viewport and keeps it open for every test."""
+    opened = {}
+
+    def open_tab(file, viewport=LAPTOP):
+        key = (file, viewport["width"])
+        if key not in opened:
+            opened[key] = Tab(browser, site, file, viewport)
+        return opened[key]
+
+    yield open_tab
+    for tab in opened.values():
+        tab.close()
+
+
+def _where(file):
+    return f"page {file} ({file}.html)"
+
+
+# ------------------------------------------------------------------- pages --
+
+def test_toc_lists_pages():
+    assert PAGES, "_toc.yml lists no page"
+    for file in PAGES:
+        assert _is_notebook(file) or (ROOT / f"{file}.md").is_file(), \
+            f"_toc.yml lists {file}, which is neither {file}.ipynb nor {file}.md"
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_page_loads_without_errors(tabs, file):
+    tab = tabs(file)
+    assert tab.response is not None and tab.response.status == 200, \
+        f"{_where(file)}: the server answered {tab.response and tab.response.status}"
+    assert (HTML / f"{file}.html").is_file()
+    heading = tab.page.locator("article.bd-article h1").first
+    assert heading.count() == 1 and heading.inner_text().strip(), \
+        f"{_where(file)}: no article with a title"
+    problems = list(tab.ready_problems)
+    problems += [f"JavaScript error: {e}" for e in tab.page_errors
+                 if not _harmless(e, HARMLESS_PAGE_ERRORS)]
+    problems += [f"console error: {e}" for e in tab.console_errors
+                 if not _harmless(e, HARMLESS_CONSOLE_ERRORS)]
+    problems += [f"missing from the site: {e}" for e in tab.failed]
+    assert not problems, f"{_where(file)} did not load cleanly:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_no_request_leaves_127_0_0_1(tabs, file):
+    external = []
+    for viewport in (LAPTOP, PHONE):
+        tab = tabs(file, viewport)
+        assert tab.url in tab.requests, "the request recorder saw nothing"
+        external += [f"{url} (at {viewport['width']} px)" for url in tab.external
+                     if not _harmless(url, HARMLESS_EXTERNAL_REQUESTS)]
+    assert not external, (
+        f"{_where(file)} asks the network for (the book must work offline; "
+        f"blocked here):\n" + "\n".join(dict.fromkeys(external)))
+
+
+_MATH_STATE_JS = r"""
+() => {
+  const mathElements = [...document.querySelectorAll('.math')];
+  const untypeset = mathElements.filter(e => !e.querySelector('mjx-container'))
+    .map(e => e.textContent.trim().slice(0, 100));
+  const errors = [...document.querySelectorAll('mjx-merror, [data-mjx-error]')]
+    .map(e => (e.getAttribute('data-mjx-error') || e.textContent).slice(0, 100));
+  const undefinedMacros = [];
+  if (window.MathJax && MathJax.startup && MathJax.startup.document) {
+    for (const item of MathJax.startup.document.math) {
+      if (!item.root || !item.root.walkTree) continue;
+      item.root.walkTree(node => {
+        if (node.isKind('merror')) errors.push('merror in: ' + String(item.math).slice(0, 100));
+        if (node.isKind('mtext') && node.attributes.get('mathcolor') === 'red') {
+          const text = node.childNodes.map(c => c.getText ? c.getText() : '').join('');
+          if (text.startsWith('\\')) undefinedMacros.push(text + ' in: ' + String(item.math).slice(0, 100));
+        }
+      });
+    }
+  }
+  // Raw TeX left in the text a reader sees (code is allowed to show TeX).
+  const skip = 'pre, code, kbd, samp, script, style, textarea, mjx-container, .highlight, .cell_input';
+  const rawTex = /\$\$|\\(?:begin|end)\{|\\[A-Za-z]{2,}|\\[()\[\]]/;
+  const raw = [];
+  const walker = document.createTreeWalker(document.body, NodeFilter.SHOW_TEXT);
+  for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+    const parent = node.parentElement;
+    if (!parent || parent.closest(skip)) continue;
+    const match = node.data.match(rawTex);
+    if (match) {
+      const at = Math.max(0, match.index - 40);
+      raw.push(node.data.slice(at, match.index + 60).replace(/\s+/g, ' ').trim());
+    }
+  }
+  return {
+    mathElements: mathElements.length,
+    containers: document.querySelectorAll('mjx-container').length,
+    mathjax: !!(window.MathJax && MathJax.startup),
+    untypeset, errors, undefinedMacros, raw,
+  };
+}
+"""
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_math_is_typeset(tabs, file):
+    state = tabs(file).page.evaluate(_MATH_STATE_JS)
+    where = _where(file)
+    if _source_has_math(file) or state["mathElements"]:
+        assert state["mathjax"], f"{where} has math but MathJax did not run"
+        assert state["containers"] > 0, f"{where} has math but none was typeset"
+    problems = ([f"not typeset: {m}" for m in state["untypeset"]]
+                + [f"MathJax error: {m}" for m in dict.fromkeys(state["errors"])]
+                + [f"undefined macro (shown in red): {m}" for m in state["undefinedMacros"]]
+                + [f"raw TeX in the text: {m}" for m in state["raw"]])
+    assert not problems, f"{where}: math not rendered as it should be:\n" + "\n".join(problems)
+
+
+_IMAGES_JS = r"""
+async () => {
+  const images = [...document.images];
+  images.forEach(img => { img.loading = 'eager'; });
+  await Promise.all(images.map(img => img.complete ? null : new Promise(done => {
+    img.addEventListener('load', done, {once: true});
+    img.addEventListener('error', done, {once: true});
+    setTimeout(done, 10000);
+  })));
+  return images.map(img => ({
+    src: (img.getAttribute('src') || '(no src)').slice(0, 120), id: img.id, alt: img.alt,
+    ok: img.complete && img.naturalWidth > 0,
+  }));
+}
+"""
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_images_load(tabs, file):
+    images = tabs(file).page.evaluate(_IMAGES_JS)
+    broken = [f"{i['src']} (id={i['id']!r}, alt={i['alt']!r})" for i in images if not i["ok"]]
+    assert not broken, f"{_where(file)}: images that did not load:\n" + "\n".join(broken)
+    built = (HTML / f"{file}.html").read_text(errors="replace").count("<img")
+    assert len(images) >= built, f"{_where(file)}: {built} <img> in the HTML, {len(images)} in the page"
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_internal_links_resolve(tabs, file):
+    tab = tabs(file)
+    links = tab.page.evaluate(
+        "() => [...document.querySelectorAll('a[href]')].map(a => "
+        "({href: a.href, raw: a.getAttribute('href'), text: a.textContent.trim().slice(0, 60)}))")
+    site = urlsplit(tab.origin)
+    problems, checked = [], {}
+    internal = 0
+    for link in links:
+        target = urlsplit(link["href"])
+        if target.scheme not in ("http", "https") or target.netloc != site.netloc:
+            continue
+        if link["raw"] == "#":
+            continue  # a theme control, not a link to a place
+        internal += 1
+        path = unquote(target.path).lstrip("/")
+        on_disk = (HTML / path).resolve()
+        if on_disk.is_dir():
+            on_disk = on_disk / "index.html"
+        label = f"{link['raw']!r} ({link['text']!r})"
+        if HTML.resolve() not in on_disk.parents or not on_disk.is_file():
+            problems.append(f"{label}: no {path or 'index.html'} in the site")
+            continue
+        if target.path not in checked:
+            checked[target.path] = tab.context.request.get(
+                f"{tab.origin}{target.path}").status
+        if checked[target.path] != 200:
+            problems.append(f"{label}: the server answered {checked[target.path]}")
+        if target.fragment:
+            fragment = unquote(target.fragment)
+            if on_disk.suffix != ".html" or fragment not in _ids_in(on_disk):
+                problems.append(f"{label}: no element with id {fragment!r} in "
+                                f"{on_disk.relative_to(HTML.resolve())}")
+    assert internal > 0, f"{_where(file)} has no link to the rest of the book"
+    assert not problems, f"{_where(file)}: broken internal links:\n" + "\n".join(problems)
+
+
+_BUTTONS_JS = r"""
+() => {
+  const links = sel => [...document.querySelectorAll(sel)].map(a => a.getAttribute('href'));
+  const visible = sel => { const e = document.querySelector(sel); return !!e && e.checkVisibility(); };
+  return {
+    repository: links('a.btn-source-repository-button'),
+    issues: links('a.btn-source-issues-button'),
+    launch: links('.dropdown-launch-buttons a[href]'),
+    launchVisible: visible('.dropdown-launch-buttons > button'),
+    download: [...document.querySelectorAll('a.btn-download-source-button')].map(a => a.href),
+    downloadVisible: visible('.dropdown-download-buttons > button'),
+    sourceVisible: visible('.dropdown-source-buttons > button'),
+  };
+}
+"""
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_launch_download_and_repository_buttons(tabs, file):
+    tab = tabs(file)
+    buttons = tab.page.evaluate(_BUTTONS_JS)
+    url, org, repo, branch, prefix = _repository()
+    problems = []
+    if not buttons["sourceVisible"]:
+        problems.append("no repository button in the header")
+    if [h.rstrip("/") for h in buttons["repository"]] != [url]:
+        problems.append(f"the repository button links to {buttons['repository']}, not {url} "
+                        f"(repository.url in _config.yml)")
+    if not buttons["issues"] or not all(h.startswith(f"{url}/issues/new") for h in buttons["issues"]):
+        problems.append(f"the issue button links to {buttons['issues']}, not {url}/issues/new")
+    suffix = ".ipynb" if _is_notebook(file) else ".md"
+    expected = HTML / "_sources" / f"{file}{suffix}"
+    offered = [HTML / unquote(u.path).lstrip("/") for u in map(urlsplit, buttons["download"])
+               if u.netloc == urlsplit(tab.origin).netloc]
+    if not buttons["downloadVisible"] or expected not in offered:
+        problems.append(f"the download button offers {buttons['download']}, "
+                        f"not _sources/{file}{suffix}")
+    elif not expected.is_file():
+        problems.append(f"the download button offers _sources/{file}{suffix}, which is missing")
+    elif suffix == ".ipynb" and not json.loads(expected.read_text()).get("cells"):
+        problems.append(f"the offered _sources/{file}{suffix} is not a notebook")
+    if _is_notebook(file):
+        path = f"{prefix}/{file}.ipynb" if prefix else f"{file}.ipynb"
+        binder = f"https://mybinder.org/v2/gh/{org}/{repo}/{branch}?urlpath=lab/tree/{path}"
+        colab = f"https://colab.research.google.com/github/{org}/{repo}/blob/{branch}/{path}"
+        if not buttons["launchVisible"]:
+            problems.append("no launch button in the header")
+        for service, link in (("Binder", binder), ("Colab", colab)):
+            if link not in buttons["launch"]:
+                problems.append(f"no {service} launch link {link}; the launch links are "
+                                f"{buttons['launch']}")
+    assert not problems, f"{_where(file)}: header buttons wrong:\n" + "\n".join(problems)
+
+
+_OVERFLOW_JS = r"""
+() => {
+  const width = window.innerWidth;
+  const offenders = [];
+  const selector = 'mjx-container[display="true"], div.math, pre, div.highlight, table, ' +
+                   '.cell_output, img, .robot-animation, article.bd-article';
+  for (const el of document.querySelectorAll(selector)) {
+    if (!el.checkVisibility()) continue;
+    const box = el.getBoundingClientRect();
+    if (box.width === 0) continue;
+    let scroller = null, overflow = 'visible';
+    for (let a = el; a && a !== document.body && a !== document.documentElement; a = a.parentElement) {
+      const o = getComputedStyle(a).overflowX;
+      if (o !== 'visible') { scroller = a; overflow = o; break; }
+    }
+    const shown = scroller ? scroller.getBoundingClientRect() : box;
+    const name = el.tagName.toLowerCase() + (el.className && typeof el.className === 'string'
+      ? '.' + el.className.trim().split(/\s+/).join('.') : '');
+    const text = (el.textContent || el.getAttribute('src') || '').replace(/\s+/g, ' ').trim().slice(0, 60);
+    if (shown.left < -1 || shown.right > width + 1) {
+      offenders.push(`${name} spans ${Math.round(shown.left)}..${Math.round(shown.right)} px ` +
+                     `of a ${width} px screen: ${text}`);
+    } else if (scroller && (overflow === 'hidden' || overflow === 'clip') &&
+               (box.right > shown.right + 1 || box.left < shown.left - 1)) {
+      offenders.push(`${name} is cut off (overflow-x: ${overflow}, not scrollable): ${text}`);
+    }
+  }
+  // Whatever else widens the page: the innermost elements past the right edge
+  // that no scrolling box holds.
+  if (document.documentElement.scrollWidth > width + 1) {
+    const wide = [...document.body.querySelectorAll('*')].filter(e => {
+      if (e.getBoundingClientRect().right <= width + 1 || !e.checkVisibility()) return false;
+      for (let a = e; a && a !== document.body; a = a.parentElement) {
+        const style = getComputedStyle(a);
+        if (style.position === 'fixed') return false;  // does not widen the page
+        if (a !== e && style.overflowX !== 'visible') return false;
+      }
+      return true;
+    });
+    for (const e of wide.filter(e => !wide.some(o => o !== e && e.contains(o))).slice(0, 8)) {
+      offenders.push(`${e.tagName.toLowerCase()}.${String(e.className).trim().split(/\s+/).join('.')} ` +
+                     `reaches ${Math.round(e.getBoundingClientRect().right)} px: ` +
+                     (e.textContent || '').replace(/\s+/g, ' ').trim().slice(0, 60));
+    }
+  }
+  return {scrollWidth: document.documentElement.scrollWidth, width, offenders};
+}
+"""
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_screenshots_and_phone_width(tabs, file):
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    name = SHOT_NAMES[file]
+    for label, viewport in (("laptop", LAPTOP), ("phone", PHONE)):
+        tab = tabs(file, viewport)
+        shot = SCREENSHOTS / f"{name}-{label}.png"
+        tab.page.screenshot(path=str(shot), full_page=True)
+        width, height = _png_size(shot)
+        assert height >= viewport["height"] * 0.9 and width >= viewport["width"], \
+            f"{_where(file)}: the {label} screenshot is {width}x{height}"
+    phone = tabs(file, PHONE)
+    state = phone.page.evaluate(_OVERFLOW_JS)
+    assert state["scrollWidth"] <= state["width"] + 1, (
+        f"{_where(file)} is {state['scrollWidth']} px wide on a {state['width']} px phone "
+        f"screen: the reader must scroll the whole page sideways.\n" + "\n".join(state["offenders"]))
+    assert not state["offenders"], (
+        f"{_where(file)} at {PHONE['width']} px: blocks run off the screen:\n"
+        + "\n".join(state["offenders"]))
+    width, _ = _png_size(SCREENSHOTS / f"{name}-phone.png")
+    assert width == PHONE["width"], f"{_where(file)}: the phone screenshot is {width} px wide"
+
+
+# -------------------------------------------------------------- animations --
+
+_ANIMATIONS_JS = r"""
+async (methods) => {
+  const players = [...document.querySelectorAll('img[id^="_anim_img"]')];
+  const wrappers = [...document.querySelectorAll('div.robot-animation')];
+  const anims = [];
+  for (const w of wrappers) {
+    const imgs = [...w.querySelectorAll('img[id^="_anim_img"]')];
+    const img = imgs[0] || null;
+    const slider = w.querySelector('input[type="range"]');
+    const buttons = [...w.querySelectorAll('button[onclick]')].map(b => b.getAttribute('onclick'));
+    const found = {};
+    let objectName = null;
+    for (const m of methods) {
+      const call = buttons.map(b => b.match(new RegExp('^\\s*([A-Za-z_$][\\w$]*)\\.' + m + '\\(')))
+                          .find(x => x);
+      found[m] = !!call;
+      if (call && m === 'play_animation') objectName = call[1];
+    }
+    const stated = w.innerHTML.match(
+      /new Animation\(\s*frames\s*,\s*img_id\s*,\s*slider_id\s*,\s*([0-9.eE+-]+)/);
+    const player = objectName ? window[objectName] : null;
+    let framesOk = null;
+    if (player && player.frames) {
+      const decoded = await Promise.all(player.frames.map(
+        f => f.decode().then(() => f.naturalWidth > 0, () => false)));
+      framesOk = decoded.filter(x => !x).length;
+    }
+    const output = w.closest('.cell_output') || w.parentElement;
+    const strays = [...output.querySelectorAll('img')].filter(i => i !== img)
+      .map(i => (i.getAttribute('src') || '').slice(0, 80));
+    const outputElement = w.closest('.output') || w;
+    const next = outputElement.nextElementSibling;
+    const nextIsImage = !!next && (next.tagName === 'IMG' || !!next.querySelector('img') ||
+                                   /image/.test(next.className));
+    anims.push({
+      frames: w.dataset.frames, intervalMs: w.dataset.intervalMs, durationS: w.dataset.durationS,
+      players: imgs.length, sliders: w.querySelectorAll('input[type="range"]').length,
+      hasImg: !!img, hasSlider: !!slider, sliderMax: slider ? slider.max : null,
+      buttons: found, objectName, statedInterval: stated ? stated[1] : null,
+      playerInterval: player ? player.interval : null,
+      playerFrames: player && player.frames ? player.frames.length : null,
+      brokenFrames: framesOk, strays, nextIsImage,
+      caption: (w.querySelector('.robot-animation-caption') || {}).textContent || null,
+    });
+  }
+  return {unwrapped: players.filter(p => !p.closest('div.robot-animation')).map(p => p.id), anims};
+}
+"""
+
+_RECORD_JS = r"""
+(w) => {
+  const img = w.querySelector('img[id^="_anim_img"]');
+  const slider = w.querySelector('input[type="range"]');
+  w.__frames = [];
+  if (w.__observer) w.__observer.disconnect();
+  w.__observer = new MutationObserver(() => {
+    const src = img.getAttribute('src') || '';
+    w.__frames.push([performance.now(), Number(slider.value), src.length + ':' + src.slice(-48)]);
+  });
+  w.__observer.observe(img, {attributes: true, attributeFilter: ['src']});
+}
+"""
+
+
+def _check_animation(tab, k, info):
+    """Everything about the k-th animation of a page; returns a list of problems."""
+    page = tab.page
+    problems = []
+
+    def problem(text):
+        problems.append(f"animation {k + 1}: {text}")
+
+    if info["players"] != 1 or info["sliders"] != 1 or not info["hasImg"] or not info["hasSlider"]:
+        problem(f"expected one player image and one slider, found {info['players']} and "
+                f"{info['sliders']}")
+        return problems
+    missing = [m for m, ok in info["buttons"].items() if not ok]
+    if missing:
+        problem(f"no button calling {', '.join(missing)}")
+    try:
+        frames = int(info["frames"])
+        interval = float(info["intervalMs"])
+        duration = float(info["durationS"])
+    except (TypeError, ValueError):
+        problem(f"data-frames/data-interval-ms/data-duration-s missing or not numbers: "
+                f"{info['frames']!r}, {info['intervalMs']!r}, {info['durationS']!r}")
+        return problems
+    if int(info["sliderMax"]) + 1 != frames:
+        problem(f"the slider has {int(info['sliderMax']) + 1} frames, data-frames says {frames}")
+    if info["playerFrames"] != frames:
+        problem(f"the player holds {info['playerFrames']} frames, data-frames says {frames}")
+    if info["brokenFrames"]:
+        problem(f"{info['brokenFrames']} of its frames are not images that load")
+    if info["statedInterval"] is None or not math.isclose(float(info["statedInterval"]), interval):
+        problem(f"the player's JavaScript says {info['statedInterval']} ms between frames, "
+                f"data-interval-ms says {interval:g}")
+    if info["playerInterval"] is None or not math.isclose(float(info["playerInterval"]), interval):
+        problem(f"the running player waits {info['playerInterval']} ms between frames, "
+                f"data-interval-ms says {interval:g}")
+    if not math.isclose(duration, (frames - 1) * interval / 1000, rel_tol=1e-4, abs_tol=1e-3):
+        problem(f"data-duration-s is {duration:g}, but {frames} frames {interval:g} ms apart "
+                f"last {(frames - 1) * interval / 1000:g} s")
+    if info["strays"]:
+        problem(f"a still image next to the player, in the same output: {info['strays']}")
+    if info["nextIsImage"]:
+        problem("the output after the player is an image (a figure left open?)")
+    if missing or not info["objectName"]:
+        return problems
+
+    wrapper = page.locator("div.robot-animation").nth(k)
+    slider = wrapper.locator('input[type="range"]')
+    image = wrapper.locator('img[id^="_anim_img"]')
+
+    def button(method):
+        return wrapper.locator(f'button[onclick*=".{method}("]')
+
+    def value():
+        return int(slider.input_value())
+
+    wrapper.scroll_into_view_if_needed()
+    # Stepping, as a reader would with the buttons.
+    button("first_frame").click()
+    first_src = image.get_attribute("src")
+    if value() != 0:
+        problem(f"First frame shows frame {value()}")
+    if frames > 1:
+        button("next_frame").click()
+        if value() != 1:
+            problem(f"Next frame after the first shows frame {value()}, not 1")
+        if image.get_attribute("src") == first_src:
+            problem("Next frame did not change the image")
+        button("last_frame").click()
+        if value() != frames - 1:
+            problem(f"Last frame shows frame {value()}, not {frames - 1}")
+        button("previous_frame").click()
+        if value() != frames - 2:
+            problem(f"Previous frame after the last shows frame {value()}, not {frames - 2}")
+    button("first_frame").click()
+    if frames < 2:
+        problem("an animation needs at least two frames")
+        return problems
+
+    # Play in a loop (so a short animation can be timed over a whole second).
+    loop = wrapper.locator('input[type="radio"][value="loop"]')
+    if loop.count():
+        loop.check()
+    steps = max(2, math.ceil(MEASURE_MS / interval))
+    handle = wrapper.element_handle()
+    page.evaluate(_RECORD_JS, handle)
+    button("play_animation").click()
+    try:
+        page.wait_for_function("([w, n]) => w.__frames.length > n", arg=[handle, steps],
+                               timeout=steps * interval * 3 + 3000)
+    except Exception:  # noqa: BLE001
+        seen = page.evaluate("(w) => w.__frames.length", handle)
+        problem(f"Play showed {seen} new frames in {(steps * interval * 3 + 3000) / 1000:g} s; "
+                f"at {interval:g} ms a frame it should have shown {steps + 1}")
+    button("pause_animation").click()
+    record = page.evaluate("(w) => w.__frames.slice()", handle)
+    paused_at, paused_count = value(), len(record)
+    page.wait_for_timeout(PAUSE_WATCH_MS)
+    if value() != paused_at or page.evaluate("(w) => w.__frames.length", handle) != paused_count:
+        problem(f"Pause did not stop it: frame {paused_at} became {value()} "
+                f"within {PAUSE_WATCH_MS} ms")
+    page.evaluate("(w) => w.__observer.disconnect()", handle)
+    if len(record) <= steps:
+        return problems
+    record = record[:steps + 1]
+    advances = [(b[1] - a[1]) % frames for a, b in zip(record, record[1:])]
+    if any(step != 1 for step in advances):
+        problem(f"Play does not advance one frame at a time: slider values "
+                f"{[r[1] for r in record]}")
+    if len({r[2] for r in record}) < 2:
+        problem("Play did not change the displayed image")
+    elapsed = record[-1][0] - record[0][0]
+    expected = steps * interval
+    if abs(elapsed / expected - 1) > TIMING_TOLERANCE:
+        problem(f"not real time: {steps} frames took {elapsed:.0f} ms, {expected:.0f} ms "
+                f"expected ({interval:g} ms a frame, tolerance {TIMING_TOLERANCE:.0%})")
+    return problems
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_animations_play_in_real_time(tabs, file):
+    """Every matplotlib player is a robot-animation, and each one plays as stated."""
+    tab = tabs(file)
+    found = tab.page.evaluate(_ANIMATIONS_JS, PLAYER_METHODS)
+    assert not found["unwrapped"], (
+        f"{_where(file)}: animation players not made by robots.animation.animate_robot "
+        f"(no div.robot-animation with the stated frames and speed): {found['unwrapped']}")
+    built = (HTML / f"{file}.html").read_text(errors="replace").count('class="robot-animation"')
+    assert len(found["anims"]) == built, \
+        f"{_where(file)}: {built} animations in the HTML, {len(found['anims'])} in the page"
+    mark = tab.mark()
+    problems = []
+    for k, info in enumerate(found["anims"]):
+        problems += _check_animation(tab, k, info)
+    console, errors = tab.new_errors_since(mark)
+    problems += [f"JavaScript error while playing: {e}" for e in errors
+                 if not _harmless(e, HARMLESS_PAGE_ERRORS)]
+    problems += [f"console error while playing: {e}" for e in console
+                 if not _harmless(e, HARMLESS_CONSOLE_ERRORS)]
+    assert not problems, f"{_where(file)}:\n" + "\n".join(problems)
