@@ -340,6 +340,28 @@ def test_page_loads_without_errors(tabs, file):
     assert not problems, f"{_where(file)} did not load cleanly:\n" + "\n".join(problems)
 
 
+# Readers download every page: the performance targets of the course.
+PAGE_LIMIT_BYTES = 5_000_000        # a page with all it loads
+ANIMATION_LIMIT_BYTES = 1_500_000   # one embedded animation
+
+_LOADED_BYTES_JS = """() => [...performance.getEntriesByType('navigation'),
+                            ...performance.getEntriesByType('resource')]
+                           .reduce((sum, entry) => sum + entry.decodedBodySize, 0)"""
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_page_and_its_animations_stay_light(tabs, file):
+    tab = tabs(file)   # a fresh browser context: nothing comes from a cache
+    loaded = tab.page.evaluate(_LOADED_BYTES_JS)
+    assert 0 < loaded <= PAGE_LIMIT_BYTES, (
+        f"{_where(file)} loads {loaded / 1e6:.2f} MB, over {PAGE_LIMIT_BYTES / 1e6:g} MB")
+    sizes = tab.page.evaluate(
+        "() => [...document.querySelectorAll('div.robot-animation')]"
+        ".map(div => new Blob([div.outerHTML]).size)")
+    heavy = [f"{size / 1e6:.2f} MB" for size in sizes if size > ANIMATION_LIMIT_BYTES]
+    assert not heavy, f"{_where(file)}: animations over 1.5 MB: {heavy}"
+
+
 @pytest.mark.parametrize("file", PAGES)
 def test_no_request_leaves_127_0_0_1(tabs, file):
     external = []
