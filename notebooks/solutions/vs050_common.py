@@ -35,7 +35,7 @@ class ControlParameters:
     """The three numbers a VFI-constrained translation controller needs."""
 
     gain: float      #: eta, proportional gain of the task error [1/s]
-    damping: float   #: lambda, added to J^T J in the QP's Hessian
+    damping: float   #: added to J^T J in the QP's Hessian: the lesson's lambda^2
     vfi_gain: float  #: eta_d, VFI gain [1/s]
 
 
@@ -203,7 +203,7 @@ def build_parser(description, defaults):
                         help="proportional gain eta of the translation task "
                              "[1/s] (default: %(default)g)")
     parser.add_argument("--damping", type=positive_float, default=defaults.damping,
-                        help="damping lambda added to J^T J in the QP "
+                        help="damping added to J^T J in the QP (the lesson's lambda^2) "
                              "(default: %(default)g)")
     parser.add_argument("--vfi-gain", type=positive_float, default=defaults.vfi_gain,
                         help="VFI gain eta_d [1/s] (default: %(default)g)")

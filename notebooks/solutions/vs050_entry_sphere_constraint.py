@@ -50,7 +50,7 @@ joint speed, crossing of the border).
   about the incision, slows the task so much that at eta = 2 the tip is still
   1.2 mm short of a target when the segment ends. With eta = 4 every target is
   reached to within 0.03 mm and the peak joint speed is 0.82 rad/s.
-- damping lambda = 0.01. Necessary for quadprog (J^T J has rank 3 on 6
+- damping 0.01 (set_damping's value, the lesson's lambda^2). Necessary for quadprog (J^T J has rank 3 on 6
   joints). Less damping (0.001) lets the joints move harder: peak speed
   1.35 rad/s and a 0.78 rad/s corner. More (0.1) slows the pivoting so much
   that the tip ends a segment 11 mm short.

@@ -44,14 +44,15 @@ speed, and whether the tip ever crosses a face.
   for targets beyond a face), so a larger gain changes little; 4 is chosen
   because the entry-sphere task needs it (see that script) and one set of
   parameters serves both tasks.
-- damping lambda = 0.01. DQ Robotics puts lambda I next to J^T J in the QP's
-  Hessian. It cannot be zero: J^T J of a 3-D task on 6 joints has rank 3, and
+- damping 0.01 (the value given to set_damping, which DQ Robotics puts as
+  0.01 I next to J^T J in the QP's Hessian: the lesson's lambda^2, so
+  lambda = 0.1). It cannot be zero: J^T J of a 3-D task on 6 joints has rank 3, and
   quadprog rejects a Hessian that is not positive definite. It also selects,
   among the many joint velocities that give the same tip velocity, a small
   one. The damping scales the rate of convergence along each singular
-  direction of the task Jacobian by sigma^2 / (sigma^2 + lambda). The tip's
+  direction of the task Jacobian by sigma^2 / (sigma^2 + 0.01). The tip's
   translation Jacobian keeps its singular values sigma between about 0.24 and
-  0.72 m/rad on these paths, so with lambda = 0.01 no direction keeps less
+  0.72 m/rad on these paths, so with 0.01 no direction keeps less
   than 84 % of its rate. A damping of 1, as for the lesson's robot with 1 m
   links, would leave the slowest direction about 5 % of it, and the targets
   far from reached after 4 s.
