@@ -24,12 +24,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt   # noqa: E402
 import nbformat                   # noqa: E402
 import numpy as np                # noqa: E402
-import yaml                       # noqa: E402
 from nbclient import NotebookClient  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
-CHROMIUM = "/usr/bin/chromium"
 ANIMATION = re.compile(r'data-frames="(\d+)" data-interval-ms="([\d.]+)" data-duration-s="([\d.]+)"')
 
 
@@ -115,30 +113,14 @@ def build_twice():
 
 def page_weights(html_root):
     from playwright.sync_api import sync_playwright
-    import functools
-    import http.server
-    import threading
+    sys.path.insert(0, str(ROOT / "tests"))
+    from book_pages import CHROMIUM, CHROMIUM_ARGS, served, toc_pages
 
-    class QuietHandler(http.server.SimpleHTTPRequestHandler):
-        def log_message(self, *args):
-            pass
-
-    class QuietServer(http.server.ThreadingHTTPServer):
-        def handle_error(self, request, client_address):
-            pass   # a page closed while a file was still being sent
-
-    handler = functools.partial(QuietHandler, directory=str(html_root))
-    server = QuietServer(("127.0.0.1", 0), handler)
-    threading.Thread(target=server.serve_forever, daemon=True).start()
-    base = f"http://127.0.0.1:{server.server_port}/"
-    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
-    pages = [toc["root"]] + re.findall(r"file:\s*(\S+)", (ROOT / "_toc.yml").read_text())
     heading("pages: the HTML and everything it loads (Chromium)")
-    with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=[
-            "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-            "--disable-component-update", "--disable-sync", "--no-first-run"])
-        for name in dict.fromkeys(pages):
+    with served(html_root) as site, sync_playwright() as p:
+        base = site + "/"
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        for name in toc_pages():
             page = browser.new_page()
             loaded = {}
             page.route(re.compile(r"^(?!" + re.escape(base) + ")"), lambda route: route.abort())
@@ -161,7 +143,6 @@ def page_weights(html_root):
             print(f"{name}.html: {total / 1e6:.2f} MB in {len(loaded)} files ({kinds} MB)")
             page.close()
         browser.close()
-    server.shutdown()
 
 
 def main():

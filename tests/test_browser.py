@@ -15,27 +15,23 @@ and at the speed its caption states, in real time.
 Run ``make book`` first; ``make test`` does both.
 """
 import functools
-import http.server
 import json
 import math
 import os
 import re
 import struct
-import threading
 from html.parser import HTMLParser
 from pathlib import Path
 from urllib.parse import unquote, urlsplit
 
 import pytest
 import yaml
+from book_pages import CHROMIUM, CHROMIUM_ARGS, served, toc_pages
 
 ROOT = Path(__file__).resolve().parents[1]
 HTML = ROOT / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run"]
 INSTALL_CHROMIUM = "install Debian's chromium: apt-get install chromium"
 LAPTOP = {"width": 1366, "height": 768}
 PHONE = {"width": 390, "height": 844}
@@ -59,31 +55,11 @@ PLAYER_METHODS = ["play_animation", "pause_animation", "reverse_animation",
 
 # ---------------------------------------------------------------- the book --
 
-def _toc_files():
-    """The pages of the book, in order: ``file:`` entries of ``_toc.yml``."""
-    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
-    files = []
-
-    def add(entry):
-        if "file" in entry:
-            files.append(re.sub(r"\.(md|ipynb)$", "", entry["file"]))
-        if "glob" in entry:
-            for source in sorted(ROOT.glob(entry["glob"])):
-                if source.suffix in (".md", ".ipynb"):
-                    files.append(source.relative_to(ROOT).with_suffix("").as_posix())
-        for key in ("parts", "chapters", "sections", "subtrees", "entries"):
-            for child in entry.get(key) or []:
-                add(child)
-
-    add({"file": toc["root"], **{k: v for k, v in toc.items() if k != "root"}})
-    return files
-
-
 def _config():
     return yaml.safe_load((ROOT / "_config.yml").read_text())
 
 
-PAGES = _toc_files()
+PAGES = toc_pages()
 _STEMS = [Path(f).name for f in PAGES]
 SHOT_NAMES = {f: (Path(f).name if _STEMS.count(Path(f).name) == 1 else f.replace("/", "-"))
               for f in PAGES}
@@ -156,34 +132,14 @@ def _harmless(text, allowed):
 
 # ------------------------------------------------------- server and browser --
 
-class _QuietHandler(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, format, *args):
-        pass
-
-
-class _QuietServer(http.server.ThreadingHTTPServer):
-    daemon_threads = True
-
-    def handle_error(self, request, client_address):
-        pass  # a browser that drops a connection is not a test failure
-
-
 @pytest.fixture(scope="module")
 def site():
     """``_build/html`` served on 127.0.0.1 (a free port); yields its base URL."""
     if not (HTML / "index.html").is_file():
         pytest.fail(f"{HTML / 'index.html'} is missing: build the book first with "
                     f"`make book` (or run `make test`, which builds it).")
-    handler = functools.partial(_QuietHandler, directory=str(HTML))
-    server = _QuietServer(("127.0.0.1", 0), handler)
-    thread = threading.Thread(target=server.serve_forever, daemon=True)
-    thread.start()
-    try:
-        yield f"http://127.0.0.1:{server.server_address[1]}"
-    finally:
-        server.shutdown()
-        server.server_close()
-        thread.join(timeout=5)
+    with served(HTML) as base:
+        yield base
 
 
 @pytest.fixture(scope="module")

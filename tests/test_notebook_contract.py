@@ -10,6 +10,7 @@ from pathlib import Path
 import nbformat
 import pytest
 import yaml
+from book_pages import toc_pages
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted(p for p in (ROOT / "notebooks").rglob("*.ipynb")
@@ -28,22 +29,6 @@ def code_cells(path):
     return [c for c in nbformat.read(path, as_version=4).cells if c.cell_type == "code"]
 
 
-def toc_files():
-    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
-    files = {toc["root"]}
-
-    def walk(entries):
-        for entry in entries or []:
-            if "file" in entry:
-                files.add(entry["file"])
-            walk(entry.get("sections"))
-            walk(entry.get("chapters"))
-
-    walk(toc.get("parts"))
-    walk(toc.get("chapters"))
-    return files
-
-
 def test_there_are_notebooks():
     assert NOTEBOOKS, "no notebook found under notebooks/"
 
@@ -51,7 +36,7 @@ def test_there_are_notebooks():
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())
 def test_notebook_is_in_the_table_of_contents(path):
     name = str(path.relative_to(ROOT).with_suffix(""))
-    assert name in toc_files(), f"{name} is not in _toc.yml: add it, or the book leaves it out"
+    assert name in toc_pages(), f"{name} is not in _toc.yml: add it, or the book leaves it out"
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=notebook_ids())

@@ -39,6 +39,11 @@ class ControlParameters:
     vfi_gain: float  #: eta_d, VFI gain [1/s]
 
 
+#: The chosen parameters: one set serves both tasks (each script's docstring
+#: explains the choice for its task).
+DEFAULTS = ControlParameters(gain=4.0, damping=0.01, vfi_gain=5.0)
+
+
 @dataclass
 class Simulation:
     """Signals recorded by :func:`simulate_targets`, one row per sample.

@@ -70,12 +70,10 @@ from dqrobotics.utils import DQ_Geometry
 
 from homework_tolerances import CONSTRAINT_TOLERANCE, END_POINT_TOLERANCE
 from robots import VS050RobotDH
-from vs050_common import (SEGMENT_DURATION, ControlParameters, Simulation,
+from vs050_common import (DEFAULTS, SEGMENT_DURATION, Simulation,
                           mark_segments, plot_task_error, position, run_script,
                           simulate_targets)
 
-#: The chosen parameters (see the module docstring).
-DEFAULTS = ControlParameters(gain=4.0, damping=0.01, vfi_gain=5.0)
 #: Centre of the entry sphere, p2 [m].
 SPHERE_CENTRE = 0.45 * i_ + 0.2 * k_
 #: Radius of the entry sphere, d_safe [m].

@@ -70,12 +70,10 @@ from dqrobotics.utils import DQ_Geometry
 
 from homework_tolerances import CONSTRAINT_TOLERANCE, END_POINT_TOLERANCE
 from robots import VS050RobotDH
-from vs050_common import (ControlParameters, Simulation, mark_segments,
+from vs050_common import (DEFAULTS, Simulation, mark_segments,
                           plot_task_error, position, run_script,
                           simulate_targets)
 
-#: The chosen parameters (see the module docstring).
-DEFAULTS = ControlParameters(gain=4.0, damping=0.01, vfi_gain=5.0)
 #: Centre of the cube [m].
 CUBE_CENTRE = 0.45 * i_ + 0.08 * k_
 #: Half of the cube's side [m].
