@@ -1,17 +1,17 @@
 """The exercises of the chapter "Going further" (notebooks/dq8_going_further.ipynb),
-numbered 10 to 13: the book numbers exercises through all its pages, and the
-lesson before this chapter has 9 (tests/going_further checks that the
+numbered 11 to 14: the book numbers exercises through all its pages, and the
+lesson before this chapter has 10 (tests/going_further checks that the
 numbers stay in step with the table of contents).
 
-10. The Jacobian of a primitive of one's own: the squared distance from the
+11. The Jacobian of a primitive of one's own: the squared distance from the
    tip to a bar (a workspace segment), as a function of q.
-11. The residual of a moving ball for a link: the rate of change of the
+12. The residual of a moving ball for a link: the rate of change of the
    squared distance while q stays still and the ball moves.
-12. A QP with one slack shared by all soft rows.
-13. The excursion of a sampled loop beyond a keep-in sphere, and the longest
+13. A QP with one slack shared by all soft rows.
+14. The excursion of a sampled loop beyond a keep-in sphere, and the longest
    sampling time that keeps it small.
 
-Checks 10 to 12 take the learner's function and call it on data of their own
+Checks 11 to 13 take the learner's function and call it on data of their own
 (random configurations, random QPs), so an answer that is right only at one
 point does not pass; they never print the reference.
 """
@@ -28,9 +28,14 @@ from robots.exercises.registry import Chapter, exercise
 #: The chapter, notebooks/dq8_going_further.ipynb.
 GOING_FURTHER = Chapter("dq8_going_further.ipynb", "gf")
 
-# Configurations per kind of closest point (inside the segment, at its start,
-# at its end) on which checks 1 and 2 call the learner's function.
-PER_KIND = 3
+# The cases on which checks 11 and 12 call the learner's function, by the free
+# fraction s0 of the closest point (the foot of the perpendicular on the line):
+# each bin of s0 gets its number of cases, so that the inside of the segment is
+# covered across (0, 1) and near both of its ends, and a wrong case boundary
+# (such as "inside only when 0.4 < s0 < 0.6") is found.
+BINS = (("start", -np.inf, -0.1, 1), ("start", -0.1, 0.0, 1),
+        ("inside", 0.0, 0.1, 2), ("inside", 0.1, 0.9, 2), ("inside", 0.9, 1.0, 2),
+        ("end", 1.0, 1.1, 1), ("end", 1.1, np.inf, 1))
 KINDS = ("inside", "start", "end")
 
 
@@ -72,17 +77,21 @@ def _position(point):
     return vec4(point)[1:]
 
 
-def _samples(rng, make, kind_of):
-    """PER_KIND samples of every kind: draw make(rng) until each kind has
-    enough (the draws are seeded, so every run checks the same cases)."""
-    found = {kind: [] for kind in KINDS}
-    for _ in range(5000):
+def _samples(rng, make, fraction_of):
+    """Cases for every bin of BINS: draw make(rng) until each bin has its number
+    of cases, binned by fraction_of(case), the free fraction s0 (the draws are
+    seeded, so every run checks the same cases). Returns [(kind, case)]."""
+    found = [[] for _ in BINS]
+    for _ in range(20000):
         sample = make(rng)
-        kind = kind_of(sample)
-        if len(found[kind]) < PER_KIND:
-            found[kind].append(sample)
-        if all(len(v) == PER_KIND for v in found.values()):
-            return [(kind, s) for kind in KINDS for s in found[kind]]
+        s_free = fraction_of(sample)
+        for cases, (_, low, high, wanted) in zip(found, BINS):
+            # s0 = 0 is a start and s0 = 1 an end, as _closest says
+            inside_bin = (low < s_free <= high) if high <= 0 else (low <= s_free < high)
+            if inside_bin and len(cases) < wanted:
+                cases.append(sample)
+        if all(len(cases) == wanted for cases, (*_, wanted) in zip(found, BINS)):
+            return [(kind, case) for cases, (kind, *_) in zip(found, BINS) for case in cases]
     raise RuntimeError("could not draw the check's cases")   # a bug of the check
 
 
@@ -146,6 +155,24 @@ def _real(value, name):
     return number(value, name)
 
 
+#: The feedback for the derivative of the distance where its square is meant.
+UNSQUARED = ("Your answer is the derivative of the distance |t - c|, not of D, its square: "
+             "D = |t - c|^2, and the derivative of a squared norm is 2 (t - c)^T times the "
+             "derivative of t - c (lesson, section 7).")
+
+
+def _boundary_hint(answers, cases, reference, fraction_of):
+    """A hint when every wrong case is an inside case near an end of the
+    segment (s0 within 0.1 of 0 or 1): a wrong boundary between the cases."""
+    wrong = [fraction_of(case) for answer, (kind, case) in zip(answers, cases)
+             if not close(answer, reference((kind, case)))]
+    if wrong and all(0 < s < 0.1 or 0.9 < s < 1 for s in wrong):
+        return (" It is wrong only where the closest point is inside the segment but near "
+                "one of its ends: the foot of the perpendicular is the closest point for "
+                "every s0 with 0 < s0 < 1, however near 0 or 1.")
+    return ""
+
+
 def _all(answers, variant, cases):
     """answers match variant(case) at every case."""
     return all(close(answer, variant(case)) for answer, case in zip(answers, cases))
@@ -169,24 +196,24 @@ def _inner_frame(answers, cases, reference):
 
 
 # ---------------------------------------------------------------------------
-# Exercise 10: the squared distance from the tip to a bar (section 1)
+# Exercise 11: the squared distance from the tip to a bar (section 1)
 
-@exercise(GOING_FURTHER, 10)
+@exercise(GOING_FURTHER, 11)
 def diagnose_bar_jacobian(jacobian, robot, bar_start, bar_end):
     """jacobian(q) -> J_D, the 1 x n Jacobian of D(q), the squared distance
     from the robot's tip t(q) to the bar from bar_start to bar_end (a fixed
     segment): J_D = 2 vec4(t - c)^T J_t, with c the bar's point closest to t."""
-    jacobian = _function(jacobian, "gf10_jacobian", "gf10_jacobian(q) returning J_D at q")
+    jacobian = _function(jacobian, "gf11_jacobian", "gf11_jacobian(q) returning J_D at q")
     e1, e2 = _pure(bar_start, "bar_start"), _pure(bar_end, "bar_end")
     if np.linalg.norm(e2 - e1) < 1e-9:
         raise BadInput("bar_start and bar_end are the same point: a bar has two ends.")
     n = robot.get_dim_configuration_space()
 
-    def kind_of(q):
-        return _closest(e1, e2, _tip(robot, q)[0])[3]
+    def fraction_of(q):
+        return _closest(e1, e2, _tip(robot, q)[0])[2]
 
     cases = _samples(np.random.default_rng(17), lambda rng: rng.uniform(-np.pi, np.pi, n),
-                     kind_of)
+                     fraction_of)
 
     def with_point(point):
         """2 (t - c)^T J_t for a point c chosen by point(t, (c, s, s_free, kind))."""
@@ -197,9 +224,15 @@ def diagnose_bar_jacobian(jacobian, robot, bar_start, bar_end):
         return variant
 
     reference = with_point(lambda t, closest: closest[0])
+
+    def unsquared(case):
+        """The Jacobian of the distance |t - c| itself: J_D / (2 |t - c|)."""
+        t = _tip(robot, case[1])[0]
+        return reference(case) / (2 * np.linalg.norm(t - _closest(e1, e2, t)[0]))
+
     on_line = with_point(lambda t, closest: e1 + closest[2] * (e2 - e1))
     nearest_end = with_point(lambda t, closest: e1 if closest[1] < 0.5 else e2)
-    answers = [_row(_call(jacobian, "gf10_jacobian", q.copy()), "gf10_jacobian", n)
+    answers = [_row(_call(jacobian, "gf11_jacobian", q.copy()), "gf11_jacobian", n)
                for _, q in cases]
 
     if _all(answers, reference, cases):
@@ -229,6 +262,9 @@ def diagnose_bar_jacobian(jacobian, robot, bar_start, bar_end):
         problem = ("Right where the tip is nearest an end of the bar, wrong where its "
                    "closest point lies inside the bar: there c is not an end but the foot "
                    "of the perpendicular from t to the bar.")
+    elif _all(answers, unsquared, cases):
+        problem = (UNSQUARED + " For the tip and the bar, J_D = 2 vec4(t - c)^T J_t, which "
+                   "is 2 |t - c| times the distance's Jacobian.")
     else:
         right_kinds = _matching(answers, cases, reference)
         index = next(k for k, (answer, case) in enumerate(zip(answers, cases))
@@ -242,21 +278,23 @@ def diagnose_bar_jacobian(jacobian, robot, bar_start, bar_end):
         if right_kinds:
             problem += (" Your Jacobian is right where the closest point is "
                         + " and ".join(sorted(right_kinds)) + ", so look at the other cases.")
+        problem += _boundary_hint(answers, cases, reference,
+                                  lambda q: _closest(e1, e2, _tip(robot, q)[0])[2])
         problem += (" Is t the tip, robot.fkm(q), and c the bar's point closest to it at "
                     "that q?")
     return verdict([problem], "")
 
 
 # ---------------------------------------------------------------------------
-# Exercise 11: the residual of a moving ball for a link (section 2)
+# Exercise 12: the residual of a moving ball for a link (section 2)
 
-@exercise(GOING_FURTHER, 11)
+@exercise(GOING_FURTHER, 12)
 def diagnose_moving_ball_residual(residual, robot, link):
     """residual(q, p, p_dot) -> zeta: the rate of change of D, the squared
     distance from link `link` (1 ... n, a segment) to the point p, when p
     moves at p_dot and q stays still: zeta = 2 <p - c, p_dot>, c the link's
     point closest to p."""
-    residual = _function(residual, "gf11_residual", "gf11_residual(q, p, p_dot) returning zeta")
+    residual = _function(residual, "gf12_residual", "gf12_residual(q, p, p_dot) returning zeta")
     n = robot.get_dim_configuration_space()
     if isinstance(link, bool) or not isinstance(link, (int, np.integer)) or not 1 <= link <= n:
         raise BadInput(f"the link must be a whole number from 1 to {n}; yours is {link!r}.")
@@ -270,11 +308,12 @@ def diagnose_moving_ball_residual(residual, robot, link):
     def make(rng):
         q = rng.uniform(-np.pi, np.pi, n)
         a, b = ends(q)
-        p = a + rng.uniform(-0.6, 1.6) * (b - a) + np.r_[rng.normal(0, 0.6, 2), 0.0]
+        # The ball anywhere around the link, off the robot's plane z = 0 too.
+        p = a + rng.uniform(-0.6, 1.6) * (b - a) + rng.normal(0, 0.6, 3)
         return q, p, rng.normal(0, 1.0, 3)
 
     cases = _samples(np.random.default_rng(23), make,
-                     lambda case: _closest(*ends(case[0]), case[1])[3])
+                     lambda case: _closest(*ends(case[0]), case[1])[2])
 
     def with_point(point):
         def variant(case):
@@ -284,6 +323,12 @@ def diagnose_moving_ball_residual(residual, robot, link):
         return variant
 
     reference = with_point(lambda a, b, p: _closest(a, b, p)[0])
+
+    def unsquared(case):
+        """The rate of the distance |p - c| itself: zeta / (2 |p - c|)."""
+        _, (q, p, _) = case
+        return reference(case) / (2 * np.linalg.norm(p - _closest(*ends(q), p)[0]))
+
     on_line = with_point(lambda a, b, p: a + _closest(a, b, p)[2] * (b - a))
     link_end = with_point(lambda a, b, p: b)
     link_start = with_point(lambda a, b, p: a)
@@ -291,8 +336,8 @@ def diagnose_moving_ball_residual(residual, robot, link):
     def as_dq(point):
         return DQ(np.r_[0.0, point])
 
-    answers = [_real(_call(residual, "gf11_residual", q.copy(), as_dq(p), as_dq(p_dot)),
-                     "gf11_residual") for _, (q, p, p_dot) in cases]
+    answers = [_real(_call(residual, "gf12_residual", q.copy(), as_dq(p), as_dq(p_dot)),
+                     "gf12_residual") for _, (q, p, p_dot) in cases]
     if _all(answers, reference, cases):
         return verdict([], f"Your residual matches at {len(cases)} positions and velocities "
                        "of the ball, with the link's closest point inside it and at either "
@@ -307,6 +352,8 @@ def diagnose_moving_ball_residual(residual, robot, link):
     elif _all(answers, on_line, cases):
         problem = ("Right where the closest point lies inside the link, wrong where it is "
                    "an end: you used the link's infinite line. Clamp s to [0, 1].")
+    elif _all(answers, unsquared, cases):
+        problem = (UNSQUARED.replace("t - c", "p - c") + " Here zeta = 2 <p - c, p_dot>.")
     elif _all(answers, link_end, cases) or _all(answers, link_start, cases):
         problem = ("You measured from an end of the link, always the same one. D is the "
                    "distance to the link's point closest to the ball, which moves along "
@@ -320,12 +367,15 @@ def diagnose_moving_ball_residual(residual, robot, link):
         problem = (f"Your residual is wrong at check case {index + 1}, where the link's point "
                    f"closest to the ball is {where}. With q still, only p moves: "
                    "differentiate |p - c|^2 with c held where it is (section 1 shows why "
-                   "that is enough).")
+                   "that is enough), in all three coordinates: the ball is not always in "
+                   "the robot's plane.")
+        problem += _boundary_hint(answers, cases, reference,
+                                  lambda case: _closest(*ends(case[0]), case[1])[2])
     return verdict([problem], "")
 
 
 # ---------------------------------------------------------------------------
-# Exercise 12: one slack shared by all soft rows (section 3)
+# Exercise 13: one slack shared by all soft rows (section 3)
 
 def _slack_problems():
     """Three small QPs whose soft rows cannot all hold: in the first two they
@@ -440,7 +490,7 @@ def _slack_structure(H_aug, f_aug, A, b, data):
             "not active there). A holds the hard rows and the soft rows, nothing else.")
 
 
-@exercise(GOING_FURTHER, 12)
+@exercise(GOING_FURTHER, 13)
 def diagnose_slack_qp(build):
     """build(H, f, W_hard, w_hard, W_soft, w_soft, rho) -> (H_aug, f_aug, A, b):
     the QP in x = [qdot; delta], one slack delta shared by every soft row,
@@ -450,20 +500,20 @@ def diagnose_slack_qp(build):
     delta >= 0 row, the objective scaled by a positive number). The
     minimizers are compared on three test problems, then the QPs themselves
     (_slack_structure), so that a row that is not active there still counts."""
-    build = _function(build, "gf12_slack_qp",
-                      "gf12_slack_qp(H, f, W_hard, w_hard, W_soft, w_soft, rho)")
+    build = _function(build, "gf13_slack_qp",
+                      "gf13_slack_qp(H, f, W_hard, w_hard, W_soft, w_soft, rho)")
     problems = []
     for index, data in enumerate(_slack_problems()):
         H, f, W_hard, w_hard, W_soft, w_soft, rho = data
         n = len(f)
-        result = _call(build, "gf12_slack_qp", *(np.array(d, copy=True) if isinstance(d, np.ndarray)
+        result = _call(build, "gf13_slack_qp", *(np.array(d, copy=True) if isinstance(d, np.ndarray)
                                                else d for d in data))
         if not (isinstance(result, tuple) and len(result) == 4):
-            raise BadInput("gf12_slack_qp must return four things: return H_aug, f_aug, A, b.")
+            raise BadInput("gf13_slack_qp must return four things: return H_aug, f_aug, A, b.")
         names = ("H_aug", "f_aug", "A", "b")
         missing = [name for name, part in zip(names, result) if part is None or part is Ellipsis]
         if missing:
-            raise BadInput(f"gf12_slack_qp returned nothing for {', '.join(missing)}: return "
+            raise BadInput(f"gf13_slack_qp returned nothing for {', '.join(missing)}: return "
                            "the four arrays H_aug, f_aug, A, b.")
         H_aug, f_aug, A, b = (array(part, name) for part, name in zip(result, names))
         size = H_aug.shape[0] if H_aug.ndim == 2 else -1
@@ -521,6 +571,11 @@ def diagnose_slack_qp(build):
             problems.append(_penalty_message(weight))
         elif abs(f_aug[n]) > 1e-12:
             problems.append(LINEAR_TERM)
+        elif np.any(np.abs(H_aug[:n, n]) > 1e-12) or np.any(np.abs(H_aug[n, :n]) > 1e-12):
+            problems.append("H_aug couples qdot and delta: its last row and column have "
+                            "entries off the diagonal. The objective 1/2 qdot^T H qdot + "
+                            "f^T qdot + 1/2 rho delta^2 has no cross term, so those blocks "
+                            "are 0.")
         elif not np.allclose(H_aug[:n, :n] / H_aug[n, n] * rho, H, atol=1e-9):
             problems.append("The top-left block of H_aug must be the controller's H (the "
                             "objective in qdot does not change).")
@@ -534,14 +589,14 @@ def diagnose_slack_qp(build):
 
 
 # ---------------------------------------------------------------------------
-# Exercise 13: how far a sampled loop leaves a keep-in sphere (section 4)
+# Exercise 14: how far a sampled loop leaves a keep-in sphere (section 4)
 
 def _either(value, forms, relative=0.01):
     """value is within `relative` of one of the forms."""
     return any(abs(value - form) <= relative * abs(form) for form in forms)
 
 
-@exercise(GOING_FURTHER, 13)
+@exercise(GOING_FURTHER, 14)
 def diagnose_sampled_excursion(excursion, largest_tau, radius, speed, tau, eta_d, tolerance):
     """excursion: the steady distance beyond a keep-in sphere of radius R of a
     tip sliding along its border at speed V, sampled at tau with the VFI gain
@@ -550,8 +605,8 @@ def diagnose_sampled_excursion(excursion, largest_tau, radius, speed, tau, eta_d
     stays within `tolerance`: 2 R eta_d tolerance / V^2 (or
     ((R + tolerance)^2 - R^2) eta_d / V^2)."""
     answered(excursion, largest_tau)
-    excursion = number(excursion, "gf13_excursion")
-    largest_tau = number(largest_tau, "gf13_largest_tau")
+    excursion = number(excursion, "gf14_excursion")
+    largest_tau = number(largest_tau, "gf14_largest_tau")
     R, V = number(radius, "radius"), number(speed, "speed")
     tau, eta_d, tolerance = number(tau, "tau"), number(eta_d, "eta_d"), number(tolerance, "tolerance")
 
@@ -559,38 +614,48 @@ def diagnose_sampled_excursion(excursion, largest_tau, radius, speed, tau, eta_d
     tau_forms = (2 * R * eta_d * tolerance / V**2, ((R + tolerance)**2 - R**2) * eta_d / V**2)
     problems = []
     if not _either(excursion, excursion_forms):
-        if excursion <= 0:
-            problems.append("gf13_excursion must be positive: it is how far the tip ends up "
+        if _either(excursion, tuple(1000 * form for form in excursion_forms)):
+            problems.append("gf14_excursion looks like millimetres: give it in metres, the "
+                            "unit of the data (1 mm = 0.001 m).")
+        elif excursion <= 0:
+            problems.append("gf14_excursion must be positive: it is how far the tip ends up "
                             "outside the sphere.")
         elif _either(excursion, (tau**2 * V**2 / (2 * R),)):
-            problems.append("gf13_excursion is what one step leaves: the row then pulls back "
+            problems.append("gf14_excursion is what one step leaves: the row then pulls back "
                             "only tau eta_d times the excursion per step, so the excursion "
                             "grows until what it pulls back equals what one step leaves.")
         elif _either(excursion, (tau * V**2 / eta_d,)):
-            problems.append("gf13_excursion is the excursion of the squared distance D, in "
+            problems.append("gf14_excursion is the excursion of the squared distance D, in "
                             "m^2: convert it to a distance, d - R = (D - R^2) / (d + R), "
                             "about (D - R^2) / (2R).")
+        elif _either(excursion, (tau * V**2 / (R * eta_d),)):
+            problems.append("gf14_excursion is twice the settled excursion: the distance "
+                            "beyond the border is d - R = (D - R^2) / (d + R), and d + R is "
+                            "about 2R, not R.")
         elif eta_d != 1 and _either(excursion, (tau * V**2 / (2 * R),)):
-            problems.append("gf13_excursion leaves out the VFI gain: a larger eta_d pulls the "
+            problems.append("gf14_excursion leaves out the VFI gain: a larger eta_d pulls the "
                             "tip back faster, and the excursion shrinks with it.")
         elif _either(excursion, (tau * V / (2 * R * eta_d),)):
-            problems.append("gf13_excursion uses V where V^2 is meant: one step of length "
+            problems.append("gf14_excursion uses V where V^2 is meant: one step of length "
                             "tau V along the tangent ends (tau V)^2 / (2R) outside.")
         else:
-            problems.append("gf13_excursion is not the balance of section 4: one tangential "
+            problems.append("gf14_excursion is not the balance of section 4: one tangential "
                             "step adds (tau V)^2 to D, the row removes tau eta_d (D - R^2).")
     if not _either(largest_tau, tau_forms):
-        if largest_tau <= 0:
-            problems.append("gf13_largest_tau must be a positive time.")
+        if _either(largest_tau, tuple(1000 * form for form in tau_forms)):
+            problems.append("gf14_largest_tau looks like milliseconds: give it in seconds, "
+                            "the unit of the data (1 ms = 0.001 s).")
+        elif largest_tau <= 0:
+            problems.append("gf14_largest_tau must be a positive time.")
         elif _either(largest_tau, (np.sqrt(2 * R * tolerance) / V,)):
-            problems.append("gf13_largest_tau keeps one step's miss within the tolerance, but "
+            problems.append("gf14_largest_tau keeps one step's miss within the tolerance, but "
                             "the excursion the loop settles at is larger than one step's miss: "
                             "solve the excursion formula for tau.")
         elif _either(largest_tau, (2 * R * tolerance / V**2,)) and eta_d != 1:
-            problems.append("gf13_largest_tau leaves out eta_d: solve your excursion formula, "
+            problems.append("gf14_largest_tau leaves out eta_d: solve your excursion formula, "
                             "with eta_d in it, for tau.")
         else:
-            problems.append("gf13_largest_tau: the excursion grows in proportion to tau; "
+            problems.append("gf14_largest_tau: the excursion grows in proportion to tau; "
                             "solve excursion(tau) = tolerance for tau.")
     return verdict(problems, "Both numbers follow from the balance of section 4 (the "
                    "approximate and the exact forms both pass).")

@@ -11,11 +11,11 @@ from robots import SevenDofPlanarRobotDH
 
 ROBOT = SevenDofPlanarRobotDH.kinematics()
 N = 7
-# Exercise 10's bar and exercise 11's link.
+# Exercise 11's bar and exercise 12's link.
 BAR_START, BAR_END = 3 * i_ + 2 * j_, 5 * i_ + 2 * j_
 LINK = 3
-# Exercise 13's data, as in its answer cell.
-R, V, TAU, ETA, TOLERANCE = 0.1, 0.4, 0.004, 2.0, 0.001
+# Exercise 14's data, as in its answer cell.
+R, V, TAU, ETA, TOLERANCE = 0.1, 0.4, 0.004, 3.0, 0.001
 
 
 def closest_on_segment(a, b, p):
@@ -38,7 +38,7 @@ def tip(q):
     return translation(x), DQ_Kinematics.translation_jacobian(ROBOT.pose_jacobian(q), x)
 
 
-# --- Exercise 10 ------------------------------------------------------------------
+# --- Exercise 11 ------------------------------------------------------------------
 
 def bar_jacobian(q, point=tip):
     """The reference: 2 (t - c)^T J_t for the point t = point(q) (the tip)."""
@@ -64,7 +64,7 @@ def bar_ends_jacobian(q):
     return DQ_Kinematics.point_to_point_distance_jacobian(J_t, t, end)
 
 
-# --- Exercise 11 ------------------------------------------------------------------
+# --- Exercise 12 ------------------------------------------------------------------
 
 def link_closest(q, p, link=LINK):
     """The link's ends a, b and its point closest to p with its fraction s."""
@@ -78,7 +78,7 @@ def residual(q, p, p_dot, link=LINK):
     return float(2 * vec4(p - c) @ vec4(p_dot))
 
 
-# --- Exercise 12 ------------------------------------------------------------------
+# --- Exercise 13 ------------------------------------------------------------------
 
 def shared_slack(H, f, W_hard, w_hard, W_soft, w_soft, rho):
     n = len(f)

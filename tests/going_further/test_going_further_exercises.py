@@ -31,7 +31,7 @@ def not_answered(diagnosis, number):
     assert message.startswith(f"Exercise {number} is not answered yet"), message
 
 
-# --- Exercise 10: the tip and a bar ---------------------------------------------
+# --- Exercise 11: the tip and a bar ---------------------------------------------
 
 def diagnose_bar(function):
     return ex.diagnose_bar_jacobian(function, ROBOT, BAR_START, BAR_END)
@@ -68,6 +68,35 @@ def test_bar_jacobian_names_the_typical_mistakes(mistake, expected):
     rejects(diagnose_bar(mistake), expected)
 
 
+def bar_distance(q):
+    return float(np.linalg.norm(vec4(tip(q)[0] - closest_on_segment(BAR_START, BAR_END, tip(q)[0])[0])))
+
+
+def test_bar_jacobian_names_a_distance_that_is_not_squared():
+    # J of |t - c|, not of |t - c|^2: a factor 2 |t - c| that differs from case
+    # to case, so no constant factor explains it.
+    message = rejects(diagnose_bar(lambda q: bar_jacobian(q) / (2 * bar_distance(q))),
+                      "derivative of the distance |t - c|, not of D")
+    assert "wrong entry" not in message
+
+
+def free_fraction(q):
+    t = vec4(tip(q)[0])
+    a, b = vec4(BAR_START), vec4(BAR_END)
+    return float((t - a) @ (b - a) / ((b - a) @ (b - a)))
+
+
+@pytest.mark.parametrize("low, high", [(0.4, 0.6), (0.1, 0.9), (0.05, 0.95)])
+def test_bar_jacobian_finds_a_wrong_case_boundary(low, high):
+    # "Inside" only for low < s0 < high, the nearer end otherwise: right in the
+    # middle and beyond the ends, wrong inside near an end.
+    def boundary(q):
+        return bar_jacobian(q) if low < free_fraction(q) < high else bar_ends_jacobian(q)
+    message = rejects(diagnose_bar(boundary), "inside the bar")
+    if low >= 0.05:
+        assert "near one of its ends" in message or "foot of the perpendicular" in message
+
+
 def test_bar_jacobian_names_a_point_before_the_tip():
     def frame_five(q):     # the joint frame before the tip
         t, J_t = frame(q, 5)
@@ -102,8 +131,8 @@ def test_bar_jacobian_explains_unreadable_answers(answer, expected):
 
 
 def test_bar_jacobian_says_when_it_is_not_answered():
-    not_answered(diagnose_bar(...), 10)
-    not_answered(diagnose_bar(lambda q: ...), 10)
+    not_answered(diagnose_bar(...), 11)
+    not_answered(diagnose_bar(lambda q: ...), 11)
     correct, message = diagnose_bar(lambda q: None)
     assert not correct and "returns None" in message
 
@@ -112,7 +141,7 @@ def test_bar_jacobian_rejects_a_bar_without_length():
     rejects(ex.diagnose_bar_jacobian(bar_jacobian, ROBOT, BAR_START, BAR_START), "same point")
 
 
-# --- Exercise 11: the residual of a moving ball ---------------------------------
+# --- Exercise 12: the residual of a moving ball ---------------------------------
 
 def diagnose_residual(function, link=LINK):
     return ex.diagnose_moving_ball_residual(function, ROBOT, link)
@@ -139,6 +168,47 @@ def test_residual_accepts_equivalent_forms(form):
 ], ids=["sign", "half", "link end", "link start"])
 def test_residual_names_the_typical_mistakes(mistake, expected):
     rejects(diagnose_residual(mistake), expected)
+
+
+def test_residual_names_a_distance_that_is_not_squared():
+    def unsquared(q, p, p_dot):
+        c = link_closest(q, p)[2][0]
+        return residual(q, p, p_dot) / (2 * np.linalg.norm(vec4(p - c)))
+    rejects(diagnose_residual(unsquared), "derivative of the distance |p - c|, not of D")
+
+
+def test_residual_finds_an_answer_that_drops_z():
+    # The planar robot lies in z = 0, but the check's balls do not.
+    def planar(q, p, p_dot):
+        c = link_closest(q, p)[2][0]
+        return float(2 * vec4(p - c)[1:3] @ vec4(p_dot)[1:3])
+    rejects(diagnose_residual(planar), "all three coordinates")
+
+
+def test_the_checks_cover_the_segment_across_and_near_both_ends():
+    # The cases of checks 11 and 12 (recorded from the learner's calls) have the
+    # free fraction s0 inside (0, 0.1), (0.1, 0.9) and (0.9, 1), before 0 and
+    # beyond 1, and check 12's balls are off the plane z = 0.
+    seen_q, seen_p = [], []
+    def spy_bar(q):
+        seen_q.append(q.copy())
+        return bar_jacobian(q)
+    def spy_ball(q, p, p_dot):
+        seen_p.append((q.copy(), p))
+        return residual(q, p, p_dot)
+    accepts(diagnose_bar(spy_bar))
+    accepts(diagnose_residual(spy_ball))
+    def bins(fractions):
+        return {(s <= 0, 0 < s < 0.1, 0.1 <= s <= 0.9, 0.9 < s < 1, s >= 1).index(True)
+                for s in fractions}
+    assert bins([free_fraction(q) for q in seen_q]) == {0, 1, 2, 3, 4}
+    ball_fractions = []
+    for q, p in seen_p:
+        a, b, _ = link_closest(q, p)
+        ab = vec4(b - a)
+        ball_fractions.append(float(vec4(p - a) @ ab / (ab @ ab)))
+    assert bins(ball_fractions) == {0, 1, 2, 3, 4}
+    assert all(abs(vec4(p)[3]) > 1e-3 for _, p in seen_p)
 
 
 def test_residual_names_the_infinite_line():
@@ -174,11 +244,11 @@ def test_residual_rejects_a_link_that_does_not_exist(link):
 
 
 def test_residual_says_when_it_is_not_answered():
-    not_answered(diagnose_residual(...), 11)
-    not_answered(diagnose_residual(lambda q, p, p_dot: ...), 11)
+    not_answered(diagnose_residual(...), 12)
+    not_answered(diagnose_residual(lambda q, p, p_dot: ...), 12)
 
 
-# --- Exercise 12: one slack for all soft rows -----------------------------------
+# --- Exercise 13: one slack for all soft rows -----------------------------------
 
 def changed(edit):
     """shared_slack, with its result passed through edit(H_aug, f_aug, A, b)."""
@@ -242,9 +312,12 @@ def test_slack_qp_accepts_equivalent_forms(form):
      "row 3 of W_soft is missing from A or changed"),
     (changed(lambda H, f, A, b: (H, f, np.vstack([A, np.r_[1.0, 0, 0, 0]]), np.r_[b, 50.0])),
      "neither a hard nor a soft row"),
+    (changed(lambda H, f, A, b: (H + np.block([[np.zeros((3, 3)), 0.5 * np.ones((3, 1))],
+                                                [0.5 * np.ones((1, 3)), np.zeros((1, 1))]]),
+                                 f, A, b)), "couples qdot and delta"),
 ], ids=["one slack per row", "slack on hard rows", "+delta >= 0", "no slack column",
         "half penalty", "twice the penalty", "no penalty", "linear term", "penalty x 1.5",
-        "inactive hard row dropped", "inactive soft row dropped", "an extra row"])
+        "inactive hard row dropped", "inactive soft row dropped", "an extra row", "cross term"])
 def test_slack_qp_names_the_typical_mistakes(mistake, expected):
     rejects(ex.diagnose_slack_qp(mistake), expected)
 
@@ -267,8 +340,8 @@ def test_slack_qp_explains_unreadable_answers(answer, expected):
 
 
 def test_slack_qp_says_when_it_is_not_answered():
-    not_answered(ex.diagnose_slack_qp(...), 12)
-    not_answered(ex.diagnose_slack_qp(lambda *data: ...), 12)
+    not_answered(ex.diagnose_slack_qp(...), 13)
+    not_answered(ex.diagnose_slack_qp(lambda *data: ...), 13)
 
 
 def test_the_slack_qp_test_problems_need_the_slack_and_its_weight():
@@ -295,7 +368,7 @@ def test_the_slack_qp_test_problems_need_the_slack_and_its_weight():
     assert weight_matters
 
 
-# --- Exercise 13: how long may the step be? --------------------------------------
+# --- Exercise 14: how long may the step be? --------------------------------------
 
 EXCURSION = TAU * V**2 / (2 * R * ETA)
 LARGEST_TAU = 2 * R * ETA * TOLERANCE / V**2
@@ -309,7 +382,7 @@ def diagnose_sampled(excursion, largest_tau):
     (EXCURSION, LARGEST_TAU),
     (np.sqrt(R**2 + TAU * V**2 / ETA) - R, ((R + TOLERANCE)**2 - R**2) * ETA / V**2),
     (np.float32(EXCURSION), np.float64(LARGEST_TAU)),
-    (0.0016, 0.0025),                               # typed with its digits
+    (0.00107, 0.00375),                             # typed with its digits
 ], ids=["approximate", "exact", "numpy scalars", "typed"])
 def test_sampled_excursion_accepts_equivalent_forms(excursion, largest_tau):
     accepts(diagnose_sampled(excursion, largest_tau))
@@ -324,12 +397,32 @@ def test_sampled_excursion_accepts_equivalent_forms(excursion, largest_tau):
     (EXCURSION, np.sqrt(2 * R * TOLERANCE) / V, "one step's miss"),
     (EXCURSION, 2 * R * TOLERANCE / V**2, "leaves out eta_d"),
     (EXCURSION, -LARGEST_TAU, "positive time"),
+    (TAU * V**2 / (R * ETA), LARGEST_TAU, "about 2R, not R"),
+    (1000 * EXCURSION, LARGEST_TAU, "looks like millimetres"),
+    (EXCURSION, 1000 * LARGEST_TAU, "looks like milliseconds"),
 ], ids=["one step", "in D", "no gain", "V not squared", "negative", "tau from one step",
-        "tau without gain", "negative tau"])
+        "tau without gain", "negative tau", "a forgotten 2", "in mm", "in ms"])
 def test_sampled_excursion_names_the_typical_mistakes(excursion, largest_tau, expected):
     message = rejects(diagnose_sampled(excursion, largest_tau), expected)
     for value in (EXCURSION, LARGEST_TAU):       # the answer is never shown
         assert f"{value:.4f}" not in message and f"{value:g}" not in message
+
+
+#: The exercise's typical mistakes on the excursion, by name.
+EXCURSION_MISTAKES = {
+    "one step": TAU**2 * V**2 / (2 * R), "in D": TAU * V**2 / ETA,
+    "no gain": TAU * V**2 / (2 * R), "V not squared": TAU * V / (2 * R * ETA),
+    "a forgotten 2": TAU * V**2 / (R * ETA), "in mm": 1000 * EXCURSION,
+    "no gain and a forgotten 2": TAU * V**2 / R, "the gain upside down": TAU * V**2 * ETA / (2 * R),
+}
+
+
+def test_the_exercise_data_keep_every_mistake_apart():
+    # With eta_d = 2, "a forgotten 2" and "no gain" gave the same number and one
+    # message for both. The data must keep every mistake, and the right answer,
+    # more than the check's 1 % apart (here at least 10 %).
+    values = sorted([EXCURSION, *EXCURSION_MISTAKES.values()])
+    assert all(b > 1.1 * a for a, b in zip(values, values[1:])), values
 
 
 @pytest.mark.parametrize("excursion, largest_tau, expected", [
@@ -344,14 +437,14 @@ def test_sampled_excursion_explains_unreadable_answers(excursion, largest_tau, e
 
 
 def test_sampled_excursion_says_when_it_is_not_answered():
-    not_answered(diagnose_sampled(..., LARGEST_TAU), 13)
-    not_answered(diagnose_sampled(EXCURSION, None), 13)
+    not_answered(diagnose_sampled(..., LARGEST_TAU), 14)
+    not_answered(diagnose_sampled(EXCURSION, None), 14)
 
 
 def test_checks_print_their_feedback_wrapped(capsys):
     assert ex.check_sampled_excursion(-EXCURSION, LARGEST_TAU, R, V, TAU, ETA, TOLERANCE) is None
     printed = capsys.readouterr().out
-    assert printed.startswith("Not yet. gf13_excursion must be positive")
+    assert printed.startswith("Not yet. gf14_excursion must be positive")
     assert max(len(line) for line in printed.splitlines()) <= ex.WIDTH
 
 

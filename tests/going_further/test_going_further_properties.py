@@ -1,4 +1,4 @@
-"""Property-based tests of the chapter's exercise checks (exercises 10 to 13),
+"""Property-based tests of the chapter's exercise checks (exercises 11 to 14),
 as tests/lesson/test_exercise_properties.py does for the lesson's.
 
 For each check, hypothesis generates equivalent forms of the reference
@@ -29,7 +29,7 @@ from verdicts import PROFILE, fails_without_the_answer, leaked, passes, perturba
 from robots import exercises as ex
 from robots.exercises.going_further import _slack_problems
 
-# Exercises 10 and 11 call the learner's function at nine cases per example.
+# Exercises 11 and 12 call the learner's function at nine cases per example.
 CALLS = settings(PROFILE, max_examples=60)
 
 
@@ -52,7 +52,7 @@ def recorded(function):
     return wrapper, calls
 
 
-# --- Exercise 10: the Jacobian of the squared distance from the tip to a bar -------
+# --- Exercise 11: the Jacobian of the squared distance from the tip to a bar -------
 
 def bar_distance(q):
     t, _ = tip(q)
@@ -139,7 +139,7 @@ def test_bar_jacobian_rejects_every_mutation(name, column, other, delta, factor,
     fails_without_the_answer(diagnosis, *references)
 
 
-# --- Exercise 11: the residual of a moving ball for a link --------------------------
+# --- Exercise 12: the residual of a moving ball for a link --------------------------
 
 RESIDUAL_FORMS = {
     "float": lambda z, q, p, p_dot: z,
@@ -197,7 +197,7 @@ def test_residual_rejects_every_mutation(name, factor, delta, link):
     fails_without_the_answer(diagnosis, *(residual(*case) for case in calls))
 
 
-# --- Exercise 12: one slack shared by every soft row ---------------------------------
+# --- Exercise 13: one slack shared by every soft row ---------------------------------
 
 ROWS = 2 + 3   # hard rows, then soft rows, in every test problem
 CONTAINERS = {
@@ -274,7 +274,7 @@ def test_slack_qp_rejects_every_mutation(name, row, hard, soft, delta, factor):
     assert not leaked(message, *(part for ref in references for part in ref[:2])), message
 
 
-# --- Exercise 13: how far a sampled loop leaves a keep-in sphere --------------------
+# --- Exercise 14: how far a sampled loop leaves a keep-in sphere --------------------
 
 @st.composite
 def sphere_data(draw):
