@@ -30,34 +30,51 @@ Section 2 (a moving wall)
   with the residual no joint frame is ever behind the wall, and a row is
   active at every step
       test_with_the_residual_the_arm_gives_way
-Section 3 (constraints that conflict)
+Section 3 (constraints that conflict; the side wall never stops)
   the joint limits and the moving wall's margin make the QP infeasible at
   t = 1.99 s; quadprog says "constraints are inconsistent"; the frames are
-  still far outside the margin then
+  still far outside the margin then ((c), every row hard)
       test_the_hard_constraints_become_infeasible_while_the_wall_is_far
   the conflict is of rates: the rows of frames 3 and 4 each ask for more
   speed than the joint limits allow
       test_frames_three_and_four_ask_for_more_speed_than_the_limits_allow
-  within the limits, frame 3 keeps x >= 2.0137 m, inside the margin of the
-  stopped wall
+  within the limits, frame 3 keeps x >= 2.0137 m, which the wall is 0.5 m
+  from at 2.99 s and reaches at 3.49 s
       test_within_the_limits_frame_three_cannot_keep_the_margin
-  where no row presses the slack QP gives the controller's command
+  where no row presses, the slack QP (quadratic and L1) gives the
+  controller's command
       test_the_slack_qp_is_the_controllers_qp_where_nothing_conflicts
-  with slack on the margin the run goes on, the slack is first used where the
-  hard run failed, part of the margin is given up, the wall is never reached
-  and the joint limits hold
-      test_slack_on_the_margin_gives_up_part_of_it_and_keeps_the_limits
-  with slack on the joint limits a joint goes past its limit while the margin
-  is kept
+  (a) with slack on the collision rows the run never stops, the slack starts
+  where (c) stopped, and a frame is behind the wall from 3.44 s, 0.5438 m at
+  4 s, with the joint limits kept
+      test_slack_on_the_collision_rows_lets_the_wall_into_the_arm
+  (b) the layered pattern: the margin rows relaxed from 1.99 s, the hard rows
+  (contact and joint limits) conflict at 2.49 s and the robot stops, never
+  behind the wall (0.8596 m at the closest), within its limits
+      test_the_layered_pattern_stops_safely_where_its_hard_rows_conflict
+  slack on the joint limits (no cell): a joint about half a radian beyond its
+  limit, the margin kept
       test_slack_on_the_joint_limits_breaks_them
+  rho changes the outcome (rho = 10: 0.3988 m, inside the margin; rho =
+  1000: 0.7864 m); the L1 penalty uses no slack and is the hard QP's run; the
+  quadratic penalty with rho = 1000 used slack the hard QP did not need
+      test_rho_changes_the_outcome_and_the_l1_penalty_is_exact
 Section 4 (sampled-time safety)
-  the first-order VFI lets the VS050's tip leave the keep-in sphere, by about
-  tau V^2 / (2 R eta_d); a four times shorter step shrinks the excursion by
-  more than four, without removing it
-      test_the_first_order_vfi_leaves_the_keep_in_sphere
-  the look-ahead keeps every sample inside, needed extra solves, and still
-  follows the target
+  the first-order VFI settles outside the keep-in sphere (10-s runs, at least
+  5/eta_d after the tip first leaves at 1.60 s / 2.10 s, the last 2 s within
+  3 % of the 2 s before); the exact form sqrt(R^2 + tau V^2 / eta_d) - R with
+  each run's own V matches to about 1 %; the approximation overestimates; a
+  step half as long shrinks the excursion without removing it; V depends on
+  tau
+      test_the_first_order_vfi_settles_outside_the_sphere_as_the_exact_form_says,
+      test_the_tip_speed_is_measured_on_the_motion
+  the look-ahead (backtracking alpha u, alpha in [0, 1], a joint-speed limit)
+  keeps every sample inside, shortened 842 of 1000 steps, the speed limit
+  acted, the tip still follows the target
       test_the_look_ahead_keeps_every_sample_inside
+  the look-ahead ends at every step at tau = 0.08 s (and 0.04 s, 1 s = 1/eta_d),
+  every sample inside, where the first-order VFI leaves by 49.67 mm
+      test_the_look_ahead_ends_at_every_step_with_a_long_tau
 """
 from math import pi
 
@@ -244,20 +261,30 @@ def test_with_the_residual_the_arm_gives_way(chapter):
 # Section 3 ------------------------------------------------------------------
 
 def side_wall_x(t):
-    return max(2.3, 5.5 - t)
+    return 5.5 - t          # it never stops
 
 
-def side_rows(q, t):
+def side_rows(q, t, margin=0.5):
     """The side wall's rows built here from the closed form: d_i = x_wall - x_i,
-    d_dot = -x_i_dot - (wall speed), margin 0.5, eta_d = 1."""
+    d_dot = -x_i_dot - (wall speed), eta_d = 1."""
     phi = np.cumsum(q)
     x = np.cumsum(np.cos(phi))
     # dx_i / dtheta_j = -sum_{k = j..i} sin(phi_k), for j <= i
     J_x = np.array([[-np.sin(phi[j:i + 1]).sum() if j <= i else 0.0 for j in range(N)]
                     for i in range(N)])
-    speed = 1.0 if 5.5 - t > 2.3 else 0.0
+    speed = 1.0
     # -J_d qdot <= eta_d (d - margin) + zeta, with J_d = -J_x and zeta = -speed
-    return J_x, (side_wall_x(t) - x - 0.5) - speed
+    return J_x, (side_wall_x(t) - x - margin) - speed
+
+
+def side_distance(q_samples):
+    """Nearest joint frame to the moving wall at every sample [m]."""
+    return np.array([side_wall_x(k * TAU) - planar_frames(q)[1:, 0].max()
+                     for k, q in enumerate(q_samples)])
+
+
+def within_limits(q):
+    return np.all(q <= pi / 8 + JOINT_LIMIT_TOLERANCE) and np.all(q >= -pi / 8 - JOINT_LIMIT_TOLERANCE)
 
 
 def test_the_hard_constraints_become_infeasible_while_the_wall_is_far(chapter):
@@ -302,10 +329,12 @@ def test_within_the_limits_frame_three_cannot_keep_the_margin(chapter):
     bound = chapter["nearest_x"]
     assert min(x3) >= bound - 1e-12
     assert abs(planar_frames(np.full(N, pi / 8))[3, 0] - bound) < 1e-12
-    assert 2.3 - bound < chapter["side_margin"]
+    # The wall, which never stops, is 0.5 m from there at 2.99 s and on it at 3.49 s.
+    assert abs((5.5 - 0.5 - bound) - 2.99) < 0.005 and abs((5.5 - bound) - 3.49) < 0.005
 
 
 def test_the_slack_qp_is_the_controllers_qp_where_nothing_conflicts(chapter):
+    # Both penalties (the cell leaves the last, the L1 one, in u_slack and delta).
     assert np.abs(chapter["delta"]).max() < 1e-9
     np.testing.assert_allclose(chapter["u_slack"], chapter["u_controller"], atol=1e-8)
     # A comparison that means something: the command moves, and the hard rows
@@ -313,28 +342,86 @@ def test_the_slack_qp_is_the_controllers_qp_where_nothing_conflicts(chapter):
     u, q0 = chapter["u_controller"], chapter["conflict_q0"]
     assert np.linalg.norm(u) > 0.1
     np.testing.assert_allclose(u, pi / 8 - q0, atol=1e-9)
+    W_jl, w_jl = chapter["joint_limit_rows"](q0)
+    W, w = side_rows(q0, 0.0)
+    quadratic = chapter["slack_command"](chapter["check_controller"], q0, 7 * j_, W_jl, w_jl,
+                                         W, w, 1000.0, "quadratic")
+    np.testing.assert_allclose(quadratic[0], u, atol=1e-8)
+    assert np.abs(quadratic[1]).max() < 1e-9
 
 
-def test_slack_on_the_margin_gives_up_part_of_it_and_keeps_the_limits(chapter):
-    q, slack = samples(chapter, "slack_q"), np.asarray(chapter["slack"])
-    distance = np.array([side_wall_x(k * TAU) - planar_frames(q_)[1:, 0].max()
-                         for k, q_ in enumerate(q)])
+def test_slack_on_the_collision_rows_lets_the_wall_into_the_arm(chapter):
+    # (a): the margin rows soft, the only rows between the frames and the wall.
+    q, slack = samples(chapter, "collision_q"), np.asarray(chapter["collision_slack"])
+    distance = side_distance(q)
     used = slack.max(axis=1) > 1e-6
-    assert np.argmax(used) == chapter["stopped"], "the slack starts where the hard run failed"
-    assert used.sum() == 201
-    assert 0 < distance.min() < 0.5, "part of the margin is given up, the wall never reached"
-    assert abs((0.5 - distance.min()) - 0.2809) < 5e-5
-    assert np.all(q <= pi / 8 + JOINT_LIMIT_TOLERANCE) and np.all(q >= -pi / 8 - JOINT_LIMIT_TOLERANCE)
+    assert np.argmax(used) == chapter["stopped"] == 199, "the slack starts where (c) stopped"
+    behind = np.flatnonzero(distance < 0)
+    assert len(behind) and abs(behind[0] * TAU - 3.44) < 1e-9, "a frame behind the wall from 3.44 s"
+    assert abs(-distance.min() - 0.5438) < 5e-5 and distance.argmin() == STEPS
+    assert within_limits(q), "the joint limits held: no error, no stop, a collision"
     assert q.max() > pi / 8 - 0.01, "the joints press on their limits"
 
 
+def test_the_layered_pattern_stops_safely_where_its_hard_rows_conflict(chapter):
+    # (b): the margin soft, the contact rows and the joint limits hard.
+    assert chapter["layered_stop"] == 249
+    q, slack = samples(chapter, "layered_q", length=250), np.asarray(chapter["layered_slack"])
+    distance = side_distance(q)
+    assert distance.min() >= 0 and abs(distance.min() - 0.8596) < 5e-5, "never behind the wall"
+    assert within_limits(q)
+    used = slack.max(axis=1) > 1e-6
+    assert np.argmax(used) == 199 and used[199:].all(), "the margin gave way from 1.99 s"
+    # What gave way was the margin rows' rate: the frames were still outside the
+    # margin when the hard rows conflicted.
+    assert distance.min() > 0.5
+    # The stop was needed: at the last state the hard rows alone have no solution.
+    last = q[-1]
+    W_jl, w_jl = chapter["joint_limit_rows"](last)
+    W_c, w_c = side_rows(last, 2.49, margin=0.0)
+    controller = chapter["translation_controller"](chapter["robot"])
+    controller.set_inequality_constraint(np.vstack([W_jl, W_c]), np.concatenate([w_jl, w_c]))
+    with pytest.raises(ValueError, match="constraints are inconsistent"):
+        controller.compute_setpoint_control_signal(last, vec4(7 * j_))
+    # And the contact rows acted before the stop, one step earlier they had a solution.
+    W_c0, w_c0 = side_rows(q[-2], 2.48, margin=0.0)
+    W_jl0, w_jl0 = chapter["joint_limit_rows"](q[-2])
+    controller.set_inequality_constraint(np.vstack([W_jl0, W_c0]), np.concatenate([w_jl0, w_c0]))
+    controller.compute_setpoint_control_signal(q[-2], vec4(7 * j_))
+
+
 def test_slack_on_the_joint_limits_breaks_them(chapter):
-    q = samples(chapter, "wrong_q")
+    # The prose says it without a cell (to keep the chapter cheap): run it here.
+    q, _, stop = chapter["run_with_slack"](
+        lambda q_, t: (*chapter["joint_limit_rows"](q_), *side_rows(q_, t)))
+    assert stop is None
     beyond = np.maximum(q - pi / 8, -pi / 8 - q).max()
-    assert abs(beyond - 0.1721) < 5e-5
-    distance = np.array([side_wall_x(k * TAU) - planar_frames(q_)[1:, 0].max()
-                         for k, q_ in enumerate(q)])
-    assert distance.min() >= 0.5, "the margin, kept hard, holds"
+    assert 0.4 < beyond < 0.7, "about half a radian beyond a limit"
+    assert side_distance(q).min() >= 0.5 - 1e-9, "the margin, kept hard, holds"
+
+
+def test_rho_changes_the_outcome_and_the_l1_penalty_is_exact(chapter):
+    runs = chapter["rho_runs"]
+    low, high, l1 = (np.asarray(runs[key]) for key in
+                     (("quadratic", 10.0), ("quadratic", 1000.0), ("l1", 100.0)))
+    assert abs(low.min() - 0.3988) < 5e-5 and low.min() < 0.5, "rho = 10: the task wins"
+    assert abs(high.min() - 0.7864) < 5e-5 and high.min() > 0.5, "rho = 1000: the margin wins"
+    # The L1 run: no slack at any step, so it is the run of the hard QP. Run that
+    # here with the controller itself and compare.
+    rows = chapter["rest_wall_rows"]
+    controller = chapter["translation_controller"](chapter["robot"])
+    q = np.full(N, 0.01)
+    hard = [q]
+    for k in range(200):
+        controller.set_inequality_constraint(*rows(q))
+        q = q + TAU * controller.compute_setpoint_control_signal(q, vec4(7 * j_))
+        hard.append(q)
+    hard_nearest = np.array([3.0 - planar_frames(q_)[1:, 1].max() for q_ in hard])
+    np.testing.assert_allclose(l1, hard_nearest, atol=1e-6)
+    assert abs(l1.min() - 0.8303) < 5e-5
+    # The quadratic penalty with rho = 1000 used slack where the hard QP did not need
+    # any: its frames came closer than the hard run's.
+    assert high.min() < hard_nearest.min() - 0.01
 
 
 # Section 4 ------------------------------------------------------------------
@@ -346,25 +433,79 @@ def outside(chapter, q_samples):
     return np.linalg.norm(tips - centre, axis=1) - chapter["keep_in_radius"]
 
 
-def test_the_first_order_vfi_leaves_the_keep_in_sphere(chapter):
+def settled(values, step):
+    return values[-int(round(2.0 / step)):]
+
+
+def exact_excursion(tau, V, R=0.05, eta_d=1.0):
+    return np.sqrt(R**2 + tau * V**2 / eta_d) - R
+
+
+def test_the_first_order_vfi_settles_outside_the_sphere_as_the_exact_form_says(chapter):
     np.testing.assert_allclose(vec4(chapter["keep_in_centre"])[1:], [0.45, 0.0, 0.08])
-    assert chapter["keep_in_radius"] == 0.05
+    assert chapter["keep_in_radius"] == 0.05 and chapter["settle_time"] == 10.0
+    for name, step, first_out_at in (("first", TAU, 1.60), ("short", TAU / 2, 2.10)):
+        out = outside(chapter, np.asarray(chapter[f"{name}_q"]))
+        assert len(out) == round(10.0 / step) + 1
+        assert out[0] < 0, "the tip starts inside"
+        assert abs(step * np.argmax(out > 0) - first_out_at) < 1e-9
+        # Settled: at least 5 time constants 1/eta_d after it first left, and the
+        # last 2 s within 3 % of the 2 s before.
+        assert 10.0 - first_out_at >= 5.0
+        last, before = settled(out, step).max(), out[-int(4 / step):-int(2 / step)].max()
+        assert abs(last - before) < 0.03 * last
+        # The exact form, with the speed of this run (the tip's speed from q).
+        speed = np.asarray(chapter[f"{name}_speed"])
+        V = settled(speed, step).mean()
+        assert abs(exact_excursion(step, V) - last) < 0.015 * last, "the exact form: about 1 %"
+        approximate = step * V**2 / (2 * 0.05)
+        assert approximate > exact_excursion(step, V), "the approximation overestimates"
     first = outside(chapter, np.asarray(chapter["first_q"]))
-    assert first[0] < 0, "the tip starts inside"
-    assert 0.009 < first.max() < 0.0115, "the tip leaves the sphere by about a centimetre"
-    estimate = TAU * chapter["slide_speed"]**2 / (2 * 0.05 * 1.0)
-    assert abs(estimate - first.max()) / first.max() < 0.2, "tau V^2 / (2 R eta_d) explains it"
     short = outside(chapter, np.asarray(chapter["short_q"]))
-    assert len(short) == 4 * STEPS + 1
-    assert 0 < short.max() < first.max() / 4, "a shorter step shrinks it, without removing it"
+    assert 0.012 < settled(first, TAU).max() < 0.013
+    assert 0 < settled(short, TAU / 2).max() < settled(first, TAU).max() / 2, (
+        "a step half as long shrinks it more than in proportion, without removing it")
+    # V depends on tau: the two runs slide at different speeds.
+    V_first = settled(np.asarray(chapter["first_speed"]), TAU).mean()
+    V_short = settled(np.asarray(chapter["short_speed"]), TAU / 2).mean()
+    assert V_first - V_short > 0.03
+
+
+def test_the_tip_speed_is_measured_on_the_motion(chapter):
+    # first_speed is |J_t u| at each step; check it against the tip's displacement.
+    vs050 = chapter["vs050"]
+    q = np.asarray(chapter["first_q"])[-201:]
+    tips = np.array([vec4(translation(vs050.fkm(q_)))[1:] for q_ in q])
+    displacement = np.linalg.norm(np.diff(tips, axis=0), axis=1) / TAU
+    assert abs(displacement.mean() - np.asarray(chapter["first_speed"])[-200:].mean()) < 0.01
 
 
 def test_the_look_ahead_keeps_every_sample_inside(chapter):
     fixed = outside(chapter, np.asarray(chapter["fixed_q"]))
+    assert len(fixed) == 1001
     assert fixed.max() <= 0, "no sample outside the sphere"
     assert fixed.max() > -1e-4, "the tip rides on the border: the constraint acts"
-    assert chapter["fixed_solves"] > STEPS, "the look-ahead had to solve again"
+    alpha = np.asarray(chapter["fixed_alpha"])
+    assert np.all((alpha >= 0) & (alpha <= 1)) and np.sum(alpha < 1) == 842, "steps shortened"
+    # The joint-speed limit holds, and acted.
+    speeds = np.abs(np.diff(np.asarray(chapter["fixed_q"]), axis=0)) / TAU
+    assert speeds.max() <= 1.5 + 1e-9 and speeds.max() > 1.5 - 1e-6
     vs050 = chapter["vs050"]
-    target = vec4(chapter["circling_target"](4.0))[1:]
+    target = vec4(chapter["circling_target"](10.0))[1:]
     tip = vec4(translation(vs050.fkm(chapter["fixed_q"][-1])))[1:]
-    assert np.linalg.norm(tip - target) < 0.06, "and the tip still follows the target"
+    assert np.linalg.norm(tip - target) < 0.1, "and the tip still follows the target"
+
+
+@pytest.mark.parametrize("step", [0.08, 0.04, 1.0])
+def test_the_look_ahead_ends_at_every_step_with_a_long_tau(chapter, step):
+    # tau = 0.08 s made the earlier look-ahead raise at step 0. The backtracking one
+    # ends at every step for any tau <= 1 / eta_d, and every sample is inside.
+    q, _, alpha = chapter["simulate_keep_in"](step, look_ahead=True, duration=max(2.0, 3 * step))
+    out = outside(chapter, q)
+    assert len(alpha) == round(max(2.0, 3 * step) / step)
+    assert out.max() <= 0
+    assert np.any(alpha < 1), "the look-ahead acted"
+    # Without it the first-order VFI leaves the sphere at this tau.
+    if step == 0.08:
+        assert abs(outside(chapter, chapter["long_first_q"]).max() - 0.04967) < 5e-5
+        assert outside(chapter, chapter["long_q"]).max() <= 0
