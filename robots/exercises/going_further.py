@@ -1,5 +1,5 @@
 """The exercises of the chapter "Going further" (notebooks/dq8_going_further.ipynb),
-numbered 11 to 14: the book numbers exercises through all its pages, and the
+numbered 11 to 15: the book numbers exercises through all its pages, and the
 lesson before this chapter has 10 (tests/going_further checks that the
 numbers stay in step with the table of contents).
 
@@ -10,6 +10,8 @@ numbers stay in step with the table of contents).
 13. A QP with one slack shared by all soft rows.
 14. The excursion of a sampled loop beyond a keep-in sphere, and the longest
    sampling time that keeps it small.
+15. A judgement: which rows of a scene get a slack. The check runs the
+   learner's choice in the scene and judges the motion, not the wording.
 
 Checks 11 to 13 take the learner's function and call it on data of their own
 (random configurations, random QPs), so an answer that is right only at one
@@ -17,6 +19,7 @@ point does not pass; they never print the reference.
 """
 import numpy as np
 from dqrobotics import DQ, translation, vec4, vec8
+from dqrobotics.robot_control import ControlObjective, DQ_ClassicQPController
 from dqrobotics.robot_modeling import DQ_Kinematics
 from dqrobotics.solvers import DQ_QuadprogSolver
 
@@ -24,6 +27,7 @@ from robots.exercises.feedback import (BadInput, NotAnswered, answered, array, c
                                        first_difference, number, verdict)
 from robots.exercises import rows
 from robots.exercises.registry import Chapter, exercise
+from robots.seven_dof_planar import SevenDofPlanarRobotDH
 
 #: The chapter, notebooks/dq8_going_further.ipynb.
 GOING_FURTHER = Chapter("dq8_going_further.ipynb", "gf")
@@ -659,3 +663,129 @@ def diagnose_sampled_excursion(excursion, largest_tau, radius, speed, tau, eta_d
                             "solve excursion(tau) = tolerance for tau.")
     return verdict(problems, "Both numbers follow from the balance of section 4 (the "
                    "approximate and the exact forms both pass).")
+
+
+# ---------------------------------------------------------------------------
+# Exercise 15: which constraint to soften (section 3), judged on the run
+
+#: The scene of exercise 15, as its answer cell states it: the planar arm from
+#: q(0) = pi/16 (1, ..., 1), the lesson's joint limits +-pi/8 (eta_JL = 1), a
+#: wall x = 5.5 - 0.5 t (normal -i, towards the robot) that stops at x = 2.6
+#: (t = 5.8 s), a margin of 0.5 m from it, the target 7 i beyond it, the
+#: translation controller (gain 10, damping 1) with a slack of weight rho = 10
+#: on every soft row, eta_d = 1, tau = 0.01 s, 6 s.
+SOFTEN_SCENE = dict(wall_start=5.5, wall_speed=0.5, wall_stop=2.6, margin=0.5,
+                    q0=np.pi / 16, limit=np.pi / 8, target=(7.0, 0.0, 0.0), rho=10.0,
+                    tau=0.01, duration=6.0)
+#: Rows that one step's QP may have: 7 frames x a few kinds, 14 joint limits,
+#: with room; more is not a choice among this scene's rows.
+MAX_SOFTEN_ROWS = 200
+
+
+def _soften_rows(result, n):
+    """W_soft, w_soft, W_hard, w_hard from the learner's gf15_rows, checked."""
+    if not (isinstance(result, tuple) and len(result) == 4):
+        raise BadInput("gf15_rows must return four things: return W_soft, w_soft, W_hard, "
+                       "w_hard (an empty soft or hard part is np.zeros((0, n)), np.zeros(0)).")
+    names = ("W_soft", "w_soft", "W_hard", "w_hard")
+    W_soft, w_soft, W_hard, w_hard = (array(part, name) for part, name in zip(result, names))
+    for W, w, which in ((W_soft, w_soft, "soft"), (W_hard, w_hard, "hard")):
+        if W.size == 0 and w.size == 0:
+            continue
+        if W.ndim != 2 or W.shape[1] != n or w.shape != (W.shape[0],):
+            raise BadInput(f"The {which} rows must be W_{which} with {n} columns and w_{which} "
+                           f"with one entry per row; yours have shapes {W.shape} and {w.shape}.")
+        if W.shape[0] > MAX_SOFTEN_ROWS:
+            raise BadInput(f"gf15_rows returned {W.shape[0]} {which} rows; this scene has 14 "
+                           "joint-limit rows and 7 per kind of wall row.")
+    return (W_soft.reshape(-1, n), w_soft.reshape(-1), W_hard.reshape(-1, n), w_hard.reshape(-1))
+
+
+def _soften_command(controller, robot, solver, q, target, W_soft, w_soft, W_hard, w_hard, rho):
+    """The controller's objective with a slack on every soft row (the chapter's
+    quadratic penalty 1/2 rho |delta|^2)."""
+    n = len(q)
+    x = robot.fkm(q)
+    J = DQ_Kinematics.translation_jacobian(robot.pose_jacobian(q), x)
+    x_tilde = vec4(translation(x) - target)
+    H = controller.compute_objective_function_symmetric_matrix(J, x_tilde)
+    f = controller.compute_objective_function_linear_component(J, x_tilde)
+    m = len(w_soft)
+    H_aug = np.block([[H, np.zeros((n, m))], [np.zeros((m, n)), rho * np.eye(m)]])
+    A = np.block([[W_hard, np.zeros((len(w_hard), m))], [W_soft, -np.eye(m)]])
+    b = np.concatenate([w_hard, w_soft])
+    if len(b) == 0:                    # no rows at all: quadprog wants one, a row that is always met
+        A, b = np.zeros((1, n)), np.ones(1)
+    solution = solver.solve_quadratic_program(H_aug, np.r_[f, np.zeros(m)], A, b, None, None)
+    return np.asarray(solution, dtype=float)[:n]
+
+
+@exercise(GOING_FURTHER, 15)
+def diagnose_softened_constraint(rows):
+    """rows(q, t) -> (W_soft, w_soft, W_hard, w_hard): the learner's choice of
+    which rows of exercise 15's scene get a slack. The check runs the scene
+    itself (SOFTEN_SCENE: its own robot, controller and slack QP; only the rows
+    come from the learner) and judges the motion, with its own geometry: no
+    joint beyond its limits, no joint frame behind the wall, and no stop
+    (hard rows that conflict) in the 6 s, where a safe motion exists."""
+    rows = _function(rows, "gf15_rows", "gf15_rows(q, t) returning W_soft, w_soft, W_hard, w_hard")
+    scene = SOFTEN_SCENE
+    robot = SevenDofPlanarRobotDH.kinematics()
+    n = robot.get_dim_configuration_space()
+    solver = DQ_QuadprogSolver()          # kept in a name while the controller lives
+    controller = DQ_ClassicQPController(robot, solver)
+    controller.set_control_objective(ControlObjective.Translation)
+    controller.set_gain(10.0)
+    controller.set_damping(1.0)
+    tau, limit = scene["tau"], scene["limit"]
+    target = DQ(np.r_[0.0, scene["target"]])
+
+    def wall_x(t):
+        return max(scene["wall_stop"], scene["wall_start"] - scene["wall_speed"] * t)
+
+    q = np.full(n, scene["q0"])
+    samples, stop = [q], None
+    for k in range(int(round(scene["duration"] / tau))):
+        W_soft, w_soft, W_hard, w_hard = _soften_rows(
+            _call(rows, "gf15_rows", q.copy(), k * tau), n)
+        try:
+            u = _soften_command(controller, robot, solver, q, target, W_soft, w_soft,
+                                W_hard, w_hard, scene["rho"])
+        except ValueError as error:
+            if "inconsistent" not in str(error):
+                raise BadInput(f"quadprog cannot solve the QP of your rows at t = {k * tau:.2f} s "
+                               f"({error}): are they finite numbers?") from None
+            stop = k
+            break
+        q = q + tau * u
+        samples.append(q)
+    samples = np.array(samples)
+
+    # The judgement, on the motion alone.
+    beyond = np.maximum(samples - limit, -limit - samples).max(axis=1)
+    frames_x = np.array([[_position(translation(robot.fkm(q_, i)))[0] for i in range(n)]
+                         for q_ in samples])
+    gap = np.array([wall_x(k * tau) for k in range(len(samples))]) - frames_x.max(axis=1)
+    what = (f"The check ran your rows in the scene for {scene['duration']:g} s "
+            f"(rho = {scene['rho']:g}). ")
+    if beyond.max() > 1e-6:
+        k = int(np.argmax(beyond > 1e-6))
+        return verdict([what + f"At t = {k * tau:.2f} s a joint is {beyond.max():.4f} rad beyond "
+                        "its limit (at the most): a slack let the joint limits give way. A real "
+                        "joint stops at its mechanical limit, so the motion the QP planned is not "
+                        "the one the robot makes: the joint limits stay hard."], "")
+    if gap.min() < -1e-9:
+        k = int(np.argmax(gap < -1e-9))
+        return verdict([what + f"From t = {k * tau:.2f} s a joint frame is behind the wall "
+                        f"({-gap.min():.4f} m at the deepest): nothing hard kept the frames off "
+                        "the wall. A soft row may be broken whenever the task pulls hard "
+                        "enough, so the collision itself needs a row that never softens."], "")
+    if stop is not None:
+        return verdict([what + f"At t = {stop * tau:.2f} s your hard rows conflict (quadprog: "
+                        "constraints are inconsistent) and the robot has to stop, with the wall "
+                        f"still {gap[-1]:.4f} m from the nearest joint frame. Yet a motion that "
+                        "breaks neither the joint limits nor the wall exists for the whole run: "
+                        "one of your hard rows is a preference that may give way."], "")
+    return verdict([], what + "It ran to the end, no joint beyond its limits, no joint frame "
+                   f"behind the wall (the nearest came {gap.min():.4f} m from it): your soft "
+                   "rows gave way where needed, your hard rows held.")

@@ -85,3 +85,40 @@ def shared_slack(H, f, W_hard, w_hard, W_soft, w_soft, rho):
     H_aug = np.block([[H, np.zeros((n, 1))], [np.zeros((1, n)), rho * np.eye(1)]])
     A = np.block([[W_hard, np.zeros((len(w_hard), 1))], [W_soft, -np.ones((len(w_soft), 1))]])
     return H_aug, np.concatenate([f, [0.0]]), A, np.concatenate([w_hard, w_soft])
+
+
+# --- Exercise 15 ------------------------------------------------------------------
+# The scene of its answer cell, written again: the wall x = 5.5 - 0.5 t that
+# stops at x = 2.6, the joint limits +-pi/8.
+
+EMPTY = (np.zeros((0, N)), np.zeros(0))
+
+
+def soften_wall_x(t):
+    return max(2.6, 5.5 - 0.5 * t)
+
+
+def soften_wall_rows(q, t, margin):
+    """-J_d qdot <= (d - margin) + zeta for every joint frame, from the planar
+    arm's closed form: d_i = x_wall - x_i, zeta = -0.5 while the wall moves."""
+    phi = np.cumsum(q)
+    x = np.cumsum(np.cos(phi))
+    J_x = np.array([[-np.sin(phi[j:i + 1]).sum() if j <= i else 0.0 for j in range(N)]
+                    for i in range(N)])
+    zeta = -0.5 if 5.5 - 0.5 * t > 2.6 else 0.0
+    return J_x, soften_wall_x(t) - x - margin + zeta
+
+
+def soften_joint_limits(q):
+    identity = np.eye(N)
+    return np.vstack([-identity, identity]), np.r_[np.pi / 8 + q, np.pi / 8 - q]
+
+
+def stack(*row_sets):
+    return (np.vstack([W for W, _ in row_sets]), np.concatenate([w for _, w in row_sets]))
+
+
+def layered_rows(q, t):
+    """The reference choice: the margin soft; the contact rows and the joint limits hard."""
+    return (*soften_wall_rows(q, t, 0.5),
+            *stack(soften_joint_limits(q), soften_wall_rows(q, t, 0.0)))

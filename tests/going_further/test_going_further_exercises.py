@@ -16,7 +16,8 @@ from dqrobotics.robot_modeling import DQ_Kinematics
 from going_further_data import (BAR_END, BAR_START, ETA, LINK, N, R, ROBOT, TAU, TOLERANCE, V,
                                 bar_ends_jacobian, bar_jacobian, bar_line_jacobian,
                                 closest_on_segment, frame, link_closest, residual, shared_slack,
-                                tip)
+                                tip, EMPTY, layered_rows, soften_joint_limits, soften_wall_rows,
+                                stack)
 from verdicts import accepts, rejects
 
 from conftest import ROOT
@@ -446,6 +447,79 @@ def test_checks_print_their_feedback_wrapped(capsys):
     printed = capsys.readouterr().out
     assert printed.startswith("Not yet. gf14_excursion must be positive")
     assert max(len(line) for line in printed.splitlines()) <= ex.WIDTH
+
+
+# --- Exercise 15: which row may give way? -----------------------------------------
+# The check runs the learner's rows in its own scene and judges the motion, so
+# the tests give it choices, not wordings.
+
+def all_hard(q, t):
+    return (*EMPTY, *stack(soften_joint_limits(q), soften_wall_rows(q, t, 0.5),
+                           soften_wall_rows(q, t, 0.0)))
+
+
+@pytest.mark.parametrize("choice", [
+    layered_rows,
+    # the hard rows first in the stack, the soft rows scaled by a positive factor
+    lambda q, t: (*[3 * part for part in soften_wall_rows(q, t, 0.5)],
+                  *stack(soften_wall_rows(q, t, 0.0), soften_joint_limits(q))),
+    # no margin at all: the contact rows and the joint limits hard (safe, and it goes on)
+    lambda q, t: (*EMPTY, *stack(soften_joint_limits(q), soften_wall_rows(q, t, 0.0))),
+    # lists and a 1-D soft part of one row per frame
+    lambda q, t: tuple(np.asarray(part).tolist() for part in layered_rows(q, t)),
+], ids=["layered", "reordered and scaled", "no margin", "lists"])
+def test_softening_accepts_every_choice_whose_run_is_safe(choice):
+    diagnosis = ex.diagnose_softened_constraint(choice)
+    accepts(diagnosis)
+    assert "ran to the end" in diagnosis[1]
+
+
+@pytest.mark.parametrize("choice, expected", [
+    (all_hard, "your hard rows conflict"),
+    (lambda q, t: (*soften_wall_rows(q, t, 0.5), *soften_joint_limits(q)), "behind the wall"),
+    (lambda q, t: (*stack(soften_wall_rows(q, t, 0.5), soften_wall_rows(q, t, 0.0)),
+                   *soften_joint_limits(q)), "behind the wall"),
+    (lambda q, t: (*soften_joint_limits(q), *stack(soften_wall_rows(q, t, 0.5),
+                                                   soften_wall_rows(q, t, 0.0))),
+     "beyond its limit"),
+    (lambda q, t: (*EMPTY, *EMPTY), "behind the wall"),
+    # A robot told to stand (almost) still, |u_j| <= 0.001: the wall comes to it.
+    (lambda q, t: (*EMPTY, np.vstack([np.eye(7), -np.eye(7)]), np.full(14, 1e-3)),
+     "behind the wall"),
+    # The contact rows hard but the joint limits left out: the arm goes past them.
+    (lambda q, t: (*soften_wall_rows(q, t, 0.5), *soften_wall_rows(q, t, 0.0)),
+     "beyond its limit"),
+], ids=["all hard", "margin soft, no contact", "contact soft too", "limits soft", "no rows",
+        "stand still", "no joint limits"])
+def test_softening_judges_the_run_of_every_wrong_choice(choice, expected):
+    rejects(ex.diagnose_softened_constraint(choice), expected)
+
+
+@pytest.mark.parametrize("answer, expected", [
+    (lambda q, t: layered_rows(q, t)[:2], "four things"),
+    (lambda q, t: (np.ones((7, 6)), np.ones(7), *EMPTY), "7 columns"),
+    (lambda q, t: (*EMPTY, np.ones((500, 7)), np.ones(500)), "500 hard rows"),
+    (lambda q, t: (*EMPTY, np.full((1, 7), np.nan), np.ones(1)), "nan or inf"),
+    (lambda q, t: 1 / 0, "raised ZeroDivisionError"),
+    (lambda q: layered_rows(q, 0.0), "raised TypeError"),
+    ("layered", "must be a function"),
+], ids=["two things", "columns", "too many rows", "nan", "raises", "signature", "string"])
+def test_softening_explains_unreadable_answers(answer, expected):
+    rejects(ex.diagnose_softened_constraint(answer), expected)
+
+
+def test_softening_says_when_it_is_not_answered():
+    not_answered(ex.diagnose_softened_constraint(...), 15)
+    not_answered(ex.diagnose_softened_constraint(lambda q, t: ...), 15)
+
+
+def test_softening_judges_the_motion_not_the_learners_rows():
+    # A learner who tampers with the scene (rows that claim the wall is far away)
+    # is judged by the check's own geometry: the frames go behind the real wall.
+    def far_wall(q, t):
+        W, w = soften_wall_rows(q, t, 0.0)
+        return (*EMPTY, *stack(soften_joint_limits(q), (W, w + 10.0)))
+    rejects(ex.diagnose_softened_constraint(far_wall), "behind the wall")
 
 
 # --- the numbers the book shows --------------------------------------------------

@@ -88,7 +88,13 @@ def test_bar_jacobian_accepts_every_form(form, noise, dq):
     passes(diagnose_bar(lambda q: BAR_FORMS[form](np.ravel(source(q)) + noise)))
 
 
-def _bar_mutation(name, column, other, delta, factor, frame_index):
+def free_fraction(q):
+    """s0 of the tip's foot on the bar's line (not clamped)."""
+    t, a, b = vec4(tip(q)[0]), vec4(BAR_START), vec4(BAR_END)
+    return float((t - a) @ (b - a) / ((b - a) @ (b - a)))
+
+
+def _bar_mutation(name, column, other, delta, factor, frame_index, boundary=(0.4, 0.6)):
     def changed(q):
         J = bar_jacobian(q).copy()
         if name == "an entry changed":
@@ -115,6 +121,10 @@ def _bar_mutation(name, column, other, delta, factor, frame_index):
             J = np.ravel(bar_ends_jacobian(q))
         elif name == "c - t":        # 2 (c - t)^T J_t: the reference's negative
             J = -J
+        elif name == "a wrong case boundary":   # inside only for low < s0 < high
+            s0 = free_fraction(q)
+            if not boundary[0] < s0 < boundary[1] and 0 < s0 < 1:
+                J = np.ravel(bar_ends_jacobian(q))
         return J
     return changed
 
@@ -122,16 +132,21 @@ def _bar_mutation(name, column, other, delta, factor, frame_index):
 BAR_MUTATIONS = ["an entry changed", "a column's sign", "two columns swapped",
                  "a column dropped", "a factor", "a frozen robot", "the transpose",
                  "the distance, not its square", "a joint frame, not the tip",
-                 "the bar's line", "the nearer end", "c - t"]
+                 "the bar's line", "the nearer end", "c - t", "a wrong case boundary"]
 
 
 @CALLS
 @given(name=st.sampled_from(BAR_MUTATIONS), column=st.integers(0, N - 1),
        other=st.integers(0, N - 1), delta=perturbation(),
-       factor=factor_away_from(1.0, 0.01), frame_index=st.integers(0, N - 2))
-def test_bar_jacobian_rejects_every_mutation(name, column, other, delta, factor, frame_index):
+       factor=factor_away_from(1.0, 0.01), frame_index=st.integers(0, N - 2),
+       boundary=st.tuples(st.floats(0.1, 0.45), st.floats(0.55, 0.9)))
+def test_bar_jacobian_rejects_every_mutation(name, column, other, delta, factor, frame_index,
+                                             boundary):
+    # "A wrong case boundary": the check's cases cover (0, 0.1) and (0.9, 1), so
+    # any boundary that misses those bins is found.
     assume(name != "two columns swapped" or column != other)
-    function, calls = recorded(_bar_mutation(name, column, other, delta, factor, frame_index))
+    function, calls = recorded(_bar_mutation(name, column, other, delta, factor, frame_index,
+                                             boundary))
     diagnosis = diagnose_bar(function)
     references = [bar_jacobian(q) for q, in calls]
     if name == "two columns swapped":   # two columns can be equal at every case
@@ -164,15 +179,25 @@ def test_residual_accepts_every_form(form, noise):
 
 RESIDUAL_MUTATIONS = ["a factor", "an offset", "another link", "a still ball",
                       "the link's start", "the link's end", "the distance, not its square",
-                      "p_dot ignored", "the link's line"]
+                      "p_dot ignored", "the link's line", "z dropped", "a wrong case boundary"]
 
 
 @CALLS
 @given(name=st.sampled_from(RESIDUAL_MUTATIONS), factor=factor_away_from(1.0, 0.01),
-       delta=perturbation(), link=st.integers(1, N).filter(lambda n: n != LINK))
-def test_residual_rejects_every_mutation(name, factor, delta, link):
+       delta=perturbation(), link=st.integers(1, N).filter(lambda n: n != LINK),
+       boundary=st.tuples(st.floats(0.1, 0.45), st.floats(0.55, 0.9)))
+def test_residual_rejects_every_mutation(name, factor, delta, link, boundary):
     def mutated(q, p, p_dot):
         a, b, (c, _) = link_closest(q, p)
+        if name == "z dropped":           # the robot is planar; the check's balls are not
+            return float(2 * vec4(p - c)[1:3] @ vec4(p_dot)[1:3])
+        if name == "a wrong case boundary":
+            ab = vec4(b - a)
+            s0 = float(vec4(p - a) @ ab / (ab @ ab))
+            if not boundary[0] < s0 < boundary[1] and 0 < s0 < 1:
+                end = a if s0 < 0.5 else b
+                return float(2 * vec4(p - end) @ vec4(p_dot))
+            return residual(q, p, p_dot)
         if name == "a factor":
             return factor * residual(q, p, p_dot)
         if name == "an offset":
@@ -232,7 +257,7 @@ def test_slack_qp_accepts_every_equivalent_qp(order, factors, repeated, objectiv
 SLACK_MUTATIONS = ["a row dropped", "a row's sign", "a bound's sign", "a bound changed",
                    "a factor of 2 on a bound", "the penalty scaled", "a slack on a hard row",
                    "no slack on a soft row", "f's sign", "H scaled alone", "the transpose of A",
-                   "delta's linear term"]
+                   "delta's linear term", "a cross term in H_aug"]
 
 
 @PROFILE
@@ -267,6 +292,8 @@ def test_slack_qp_rejects_every_mutation(name, row, hard, soft, delta, factor):
             A = A.T
         elif name == "delta's linear term":
             f[n] = delta
+        elif name == "a cross term in H_aug":    # symmetric, H_aug still positive definite
+            H[row % n, n] = H[n, row % n] = min(0.9, 0.1 * factor) * np.sqrt(H[row % n, row % n] * H[n, n])
         return H, f, A, b
     correct, message = ex.diagnose_slack_qp(build)
     assert not correct, f"a wrong QP passed ({name}): {message}"
@@ -312,7 +339,8 @@ def test_sampled_excursion_accepts_every_form(data, exact, forms, rounding):
 
 SAMPLED_MUTATIONS = ["a factor on the excursion", "a factor on tau", "one step's miss",
                      "the excursion of D", "no gain", "V, not V^2", "negative", "swapped",
-                     "tau from one step", "tau without the gain", "tau with eta_d twice"]
+                     "tau from one step", "tau without the gain", "tau with eta_d twice",
+                     "a forgotten 2", "in mm", "in ms"]
 
 
 @PROFILE
@@ -333,6 +361,9 @@ def test_sampled_excursion_rejects_every_mutation(data, name, factor):
         "tau from one step": (excursion, np.sqrt(2 * R * tolerance) / V),
         "tau without the gain": (excursion, 2 * R * tolerance / V**2),
         "tau with eta_d twice": (excursion, largest_tau * eta_d),
+        "a forgotten 2": (tau * V**2 / (R * eta_d), largest_tau),
+        "in mm": (1000 * excursion, largest_tau),
+        "in ms": (excursion, 1000 * largest_tau),
     }[name]
     right = [sampled_answers(*data, exact) for exact in (False, True)]
     # A mutation that happens to land within 1 % of a right answer is a right answer.
