@@ -24,7 +24,7 @@ KERNEL_SETTINGS := c.InlineBackend.print_figure_kwargs = {"bbox_inches": None}
 # Kernels come from this environment, whatever else the machine has.
 export JUPYTER_PATH := $(abspath $(VENV))/share/jupyter
 
-.PHONY: setup book test test-latest repository lab serve outputs bench starter grade autograder viewer clean
+.PHONY: setup book test test-under-load test-latest repository lab serve outputs bench bench-check starter grade autograder viewer clean
 
 setup: $(STAMP) $(LAB_OVERRIDES) $(KERNEL_CONFIG)
 
@@ -60,10 +60,22 @@ book: $(STAMP) $(KERNEL_CONFIG) $(CODE_STAMP)
 	@echo "The book is at $(abspath $(HTML))/index.html (or run: make serve)"
 
 ## test: build the book, then run every test (nbval, pytest, browser)
+PYTEST := $(BIN)/python -m pytest -n 2 --dist loadfile
 test: book $(LAB_OVERRIDES)
 	bash .ci/install-chromium
 	bash .ci/install-bubblewrap
-	$(BIN)/python -m pytest -n 2 --dist loadfile
+	$(PYTEST)
+
+## test-under-load: every test, as make test, beside a CPU hog on every core
+## (Debian's stress-ng), stopped when the tests end: no test may depend on a
+## quiet machine (issue 27)
+test-under-load: book $(LAB_OVERRIDES)
+	bash .ci/install-chromium
+	bash .ci/install-bubblewrap
+	@command -v stress-ng >/dev/null || { echo "stress-ng is missing: sudo apt-get install stress-ng"; exit 2; }
+	stress-ng --cpu $$(nproc) --quiet & hog=$$!; \
+	trap 'kill $$hog; wait $$hog 2>/dev/null' EXIT; \
+	$(PYTEST)
 
 ## test-latest: the upgrade canary: build and test against the newest releases
 ## (pins removed) in a separate copy, .latest/ (its own venv and _build)
@@ -90,9 +102,15 @@ serve:
 outputs: setup
 	$(BIN)/python .ci/refresh_outputs.py $(or $(NB),$(wildcard notebooks/*.ipynb notebooks/*/*.ipynb))
 
-## bench: print execution, animation, page-size and build-time figures
+## bench: print execution, animation, page-size and build-time figures, and
+## every budget against its limit
 bench: setup
 	$(BIN)/python .ci/bench.py
+
+## bench-check: make bench, failing if a budget is over its limit; for a quiet
+## machine (the Performance page's figures), never for CI
+bench-check: setup
+	$(BIN)/python .ci/bench.py --check
 
 ## starter: the homework's starter files, generated from the reference solution, in _build/starter
 starter: $(STAMP)

@@ -16,6 +16,11 @@
    frames the page itself got, and a bare page that only redraws a WebGL
    canvas of the same size), the time to draw one, and for each sweep the
    time a switch of the parameter takes to redraw.
+
+At the end, every budget measured (a notebook's kernel CPU time, a switch,
+the rebuild, the heaviest page) against its limit. `--check` (`make
+bench-check`) then fails if one is over: for a quiet machine, never in CI,
+whose neighbours' load would decide it (issue 27).
 """
 import re
 import shutil
@@ -35,6 +40,10 @@ BIN = Path(sys.executable).parent
 REPLAY = re.compile(r'data-frames="(\d+)" data-interval-ms="([\d.]+)" data-duration-s="([\d.]+)"'
                     r'[^>]*data-runs="(\d+)"')
 LESSON = ROOT / "notebooks" / "dq8_optimization_based_robot_control.ipynb"
+#: The kernel CPU time each notebook may take, first cell to last [s].
+CPU_BUDGETS = {LESSON: 5.0, ROOT / "notebooks" / "dq8_going_further.ipynb": 5.0}
+#: (what, measured, limit, unit) of every budget measured in this run.
+BUDGETS = []
 KERNEL_CPU_SECONDS = ("import resource as _r\n_u = _r.getrusage(_r.RUSAGE_SELF)\n"
                       "print(_u.ru_utime + _u.ru_stime)")
 REPLAY_DATA = re.compile(r'<script type="application/json" class="dq8-replay-data">(.*?)</script>', re.S)
@@ -42,6 +51,21 @@ REPLAY_DATA = re.compile(r'<script type="application/json" class="dq8-replay-dat
 
 def heading(text):
     print(f"\n== {text}")
+
+
+def budget(what, measured, limit, unit):
+    """Record a measured budget; returns its limit, for the line printed."""
+    BUDGETS.append((what, measured, limit, unit))
+    return f"limit {limit:g} {unit}"
+
+
+def report_budgets():
+    """Every budget of the run against its limit; returns those over it."""
+    heading("budgets")
+    for what, measured, limit, unit in BUDGETS:
+        verdict = "within" if measured <= limit else "OVER"
+        print(f"{verdict:6} {what}: {measured:.2f} {unit} ({limit:g} {unit})")
+    return [what for what, measured, limit, _ in BUDGETS if measured > limit]
 
 
 def replay_library():
@@ -75,9 +99,10 @@ def replay_library():
           f"(limit {MAX_SWEEP_BYTES / 1000:g} kB)")
 
 
-def execute(path):
+def run_fresh(path):
+    """The notebook executed in a fresh kernel, its wall time and the kernel's
+    CPU time from the first cell to the last (the budget's measure)."""
     nb = nbformat.read(path, as_version=4)
-    # The kernel's CPU time from the first cell to the last (the lesson's budget).
     nb.cells.insert(0, nbformat.v4.new_code_cell(KERNEL_CPU_SECONDS))
     nb.cells.append(nbformat.v4.new_code_cell(KERNEL_CPU_SECONDS))
     started = time.perf_counter()
@@ -85,9 +110,23 @@ def execute(path):
                    resources={"metadata": {"path": str(path.parent)}}).execute()
     total = time.perf_counter() - started
     cpu = float(nb.cells[-1].outputs[0]["text"]) - float(nb.cells[0].outputs[0]["text"])
-    budget = " (budget 5 s)" if path == LESSON else ""
+    return nb, total, cpu
+
+
+def execute(path):
+    nb, total, cpu = run_fresh(path)
+    limit = CPU_BUDGETS.get(path)
+    runs = [cpu]
+    # CPU time on a shared machine only grows with its noise: a notebook over
+    # its budget is over it in every run, so the least of three is compared.
+    while limit and len(runs) < 3 and min(runs) > limit:
+        runs.append(run_fresh(path)[2])
+    budgeted = ""
+    if limit:
+        budgeted = (f" (least of {len(runs)}: {', '.join(f'{c:.2f}' for c in runs)} s; "
+                    + budget(f"{path.name}: kernel CPU time", min(runs), limit, "s") + ")")
     print(f"{path.relative_to(ROOT)}: executed in {total:.1f} s (fresh kernel), "
-          f"kernel CPU {cpu:.2f} s{budget}")
+          f"kernel CPU {cpu:.2f} s{budgeted}")
     for cell in nb.cells:
         for output in cell.get("outputs", []):
             html = output.get("data", {}).get("text/html", "")
@@ -124,7 +163,9 @@ def build_twice():
     prose = next(c for c in nb.cells if c.cell_type == "markdown")
     prose.source += "\n\nA prose-only edit."
     nbformat.write(nb, lesson)
-    print(f"rebuild after a prose-only edit of {lesson.name}: {timed_build():.1f} s")
+    rebuild = timed_build()
+    print(f"rebuild after a prose-only edit of {lesson.name}: {rebuild:.1f} s "
+          f"({budget('rebuild after a prose-only edit', rebuild, 10, 's')})")
     return folder, copy / "_build" / "html"
 
 
@@ -257,15 +298,20 @@ def page_weights(html_root):
                       f"(SwiftShader)")
                 if r["switches"]:
                     times = sorted(r["switches"])
-                    print(f"    switching the parameter redraws in {times[len(times) // 2]:.1f} ms "
-                          f"(median of {len(times)}; largest {times[-1]:.1f} ms; limit 50 ms)")
+                    median = times[len(times) // 2]
+                    limit = budget(f"{name}, replay {k + 1}: a switch of the parameter (median)",
+                                   median, 50, "ms")
+                    print(f"    switching the parameter redraws in {median:.1f} ms "
+                          f"(median of {len(times)}; largest {times[-1]:.1f} ms; {limit})")
             context.close()
         browser.close()
+    limit = budget(f"heaviest page, {heaviest[1]}.html", heaviest[0] / 1e6, 4, "MB")
     print(f"heaviest page: {heaviest[1]}.html, {heaviest[0] / 1e6:.2f} MB with all it loads "
-          f"(limit 4 MB)")
+          f"({limit})")
 
 
 def main():
+    check = "--check" in sys.argv[1:]
     replay_library()
     heading("notebooks")
     for path in sorted((ROOT / "notebooks").rglob("*.ipynb")):
@@ -276,6 +322,10 @@ def main():
         page_weights(html_root)
     finally:
         shutil.rmtree(folder)
+    over = report_budgets()
+    if check and over:
+        sys.exit(f"over budget: {'; '.join(over)} (make bench-check: run it on a quiet "
+                 f"machine, book/performance.md)")
 
 
 if __name__ == "__main__":

@@ -13,6 +13,14 @@ import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# No property-based test may fail on how long it takes (issue 27): without
+# this, hypothesis fails an example slower than 200 ms, and a slow input
+# generation, which a loaded machine makes of any. Tests that name their own
+# settings (tests/verdicts.py's PROFILE) say the same.
+settings.register_profile("course", deadline=None, suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("course")
 
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS_DIR = ROOT / "notebooks"

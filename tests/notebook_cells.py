@@ -6,8 +6,11 @@ from the notebook's folder (as nbval and the book run them), and the tests
 get its namespace and what each cell printed. Cells tagged
 ``nbval-ignore-output`` are skipped: those are the replays (their HTML output
 is not committed), which define nothing a test reads and only cost time.
-The execution budget (tests/notebooks/test_execution_budget.py) is measured
-in a fresh kernel instead, as a student's notebook runs.
+The run also counts the work the cells do (``Run.work``): the QP solves
+(every call of ``DQ_QuadprogSolver.solve_quadratic_program``, from a
+controller or from a cell) and the figures drawn. Counts do not depend on
+the machine's load; tests/notebooks/test_execution_budget.py asserts them.
+The budget itself, a time, is measured by ``make bench`` in a fresh kernel.
 """
 import contextlib
 import io
@@ -17,6 +20,7 @@ from dataclasses import dataclass
 import matplotlib
 import matplotlib.pyplot as plt
 import nbformat
+from dqrobotics.solvers import DQ_QuadprogSolver
 
 #: Cells with this tag are not run here (see the module docstring).
 SKIP_TAG = "nbval-ignore-output"
@@ -26,6 +30,7 @@ SKIP_TAG = "nbval-ignore-output"
 class Run:
     namespace: dict   #: the notebook's variables after its last cell
     printed: dict     #: cell id -> what the cell printed (stdout)
+    work: dict        #: {"qp_solves": n, "figures": n}, the whole run's counts
 
 
 def run_cells(path, append=None):
@@ -47,6 +52,16 @@ def run_cells(path, append=None):
     shell = InteractiveShell.instance()
     shell.reset(new_session=False)     # nothing left from a previous run
     printed = {}
+    work = {"qp_solves": 0, "figures": 0}
+    solve = DQ_QuadprogSolver.solve_quadratic_program
+
+    def counted_solve(*arguments, **keywords):
+        work["qp_solves"] += 1
+        return solve(*arguments, **keywords)
+
+    # On the class, so that a controller's solver (its C++ code calls the
+    # Python method) is counted as well as a cell's own call.
+    DQ_QuadprogSolver.solve_quadratic_program = counted_solve
     cwd = os.getcwd()
     os.chdir(path.parent)
     try:
@@ -59,6 +74,7 @@ def run_cells(path, append=None):
             output = io.StringIO()
             with contextlib.redirect_stdout(output):
                 result = shell.run_cell(source, silent=True)
+            work["figures"] += len(plt.get_fignums())
             plt.close("all")
             printed[cell.get("id")] = output.getvalue()
             if not result.success:
@@ -67,4 +83,5 @@ def run_cells(path, append=None):
                     f"{result.error_in_exec or result.error_before_exec!r}")
     finally:
         os.chdir(cwd)
-    return Run(dict(shell.user_ns), printed)
+        DQ_QuadprogSolver.solve_quadratic_program = solve
+    return Run(dict(shell.user_ns), printed, work)

@@ -1,59 +1,42 @@
-"""The notebooks' execution budget (issue 11): at most 5 s in a fresh kernel,
-for the lesson and for the chapter that follows it.
+"""The work the notebooks' execution budget pays for, counted (issues 11, 27).
 
-`make bench` prints the wall-clock time on a quiet machine (4.7 s there for
-the lesson, kernel start included). Here the tests run two at a time on the
-machine's two cores, next to Chromium, so the wall clock also counts waiting
-for the other worker. What the budget is about, the work a notebook makes
-its kernel do, is the kernel's own CPU time (user + system) from its first
-cell to its last, which the other worker inflates far less: that is what
-this test asserts (the kernel's start-up, before the first cell, is not the
-notebook's). The wall time is printed in the message beside it.
+The budget is 5 s of kernel CPU time in a fresh kernel, for the lesson and
+for the chapter that follows it. It is a time, and a time depends on the
+machine and on what else runs on it (on this shared 2-core machine the same
+lesson took 4.6 to 7.8 s): `make bench` measures it and prints it against
+the limit, `make bench-check` fails over it, and neither is a test.
 
-CPU time still varies from run to run on this shared virtual machine: on
-2026-12-18 the same lesson took 4.56 to 6.95 s in fresh kernels within the
-hour, with nothing else running. Noise only adds to the work, so the test
-asserts the least of three runs, the best estimate of what the notebook
-costs; a notebook over its budget is over it in every run. It stops at the
-first run within the budget, since the least of three is within it then too.
+What a test can assert is the work itself, which no load changes: how many
+QP solves the notebook's cells make (the controllers' steps and the cells'
+own solves: most of the CPU time) and how many figures they draw. Each
+notebook has a ceiling for each count: the count with which `make bench`
+last measured it within its budget, plus the share of the budget that run
+left (the lesson: 4.3 s of 5 s on the quiet machine, so 15 %). A change
+that adds more work than that fails here first; then `make bench-check` on
+a quiet machine decides, and the ceiling is raised only if it passes.
 """
-import time
-
-import nbformat
 import pytest
-from nbclient import NotebookClient
 
 from conftest import GOING_FURTHER, LESSON
+from notebook_cells import run_cells
 
-BUDGET_SECONDS = 5.0
-
-KERNEL_CPU_SECONDS = ("import resource as _r\n"
-                      "_u = _r.getrusage(_r.RUSAGE_SELF)\n"
-                      "print(_u.ru_utime + _u.ru_stime)")
-
-
-def kernel_cpu_seconds(path):
-    """The kernel CPU time (user + system) that the notebook at path makes a
-    fresh kernel spend, first cell to last, and the wall time of the run."""
-    notebook = nbformat.read(path, as_version=4)
-    notebook.cells.insert(0, nbformat.v4.new_code_cell(KERNEL_CPU_SECONDS))
-    notebook.cells.append(nbformat.v4.new_code_cell(KERNEL_CPU_SECONDS))
-    started = time.perf_counter()
-    NotebookClient(notebook, timeout=300, kernel_name="python3",
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
-    wall = time.perf_counter() - started
-    cpu = float(notebook.cells[-1].outputs[0]["text"]) - float(notebook.cells[0].outputs[0]["text"])
-    return cpu, wall
+#: The counts of the run measured within the budget (2026-12-20:
+#: the lesson 10404 QP solves and 5 figures, the chapter 5243 and 4), plus 15 %.
+CEILINGS = {
+    LESSON: {"qp_solves": 12_000, "figures": 6},
+    GOING_FURTHER: {"qp_solves": 6_000, "figures": 5},
+}
 
 
-@pytest.mark.parametrize("path", [LESSON, GOING_FURTHER], ids=lambda path: path.stem)
-def test_notebook_executes_within_its_budget_in_a_fresh_kernel(path):
-    runs = []
-    while len(runs) < 3 and (not runs or runs[-1][0] > BUDGET_SECONDS):
-        runs.append(kernel_cpu_seconds(path))
-    cpu, wall = min(runs)
-    assert cpu <= BUDGET_SECONDS, (
-        f"{path.name} made its kernel work {cpu:.2f} s of CPU time in the best of three "
-        f"fresh kernels (" + ", ".join(f"{c:.2f} s, wall clock {w:.2f} s" for c, w in runs)
-        + f"), over its budget of {BUDGET_SECONDS:g} s: find the slow cells with "
-        f"`make bench` and make them cheaper")
+@pytest.mark.parametrize("path", list(CEILINGS), ids=lambda path: path.stem)
+def test_notebook_work_stays_within_what_its_budget_pays_for(path):
+    work = run_cells(path).work
+    # Both counters see the work (a broken counter would pass any ceiling).
+    assert work["qp_solves"] > 0 and work["figures"] > 0, work
+    over = {name: f"{work[name]} (ceiling {ceiling})"
+            for name, ceiling in CEILINGS[path].items() if work[name] > ceiling}
+    assert not over, (
+        f"{path.name} does more work than its 5 s budget was measured with: {over}. "
+        f"Run `make bench-check` on a quiet machine: if the notebook is still within "
+        f"its budget, raise the ceiling in tests/notebooks/test_execution_budget.py "
+        f"to the new count plus 15 %; if not, make the new cells cheaper")
