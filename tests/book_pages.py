@@ -100,6 +100,12 @@ def harmless(text, allowed):
     return any(re.search(pattern, text) for pattern in allowed)
 
 
+#: How long a page may take to load, typeset or draw before the test calls
+#: it a hang [ms]. A guard, not a time anything must take (issue 27): on a
+#: loaded 2-core machine the lesson took over 20 s to load.
+HANG_MS = 120_000
+
+
 class Tab:
     """One page opened in its own browser context, with everything it did.
 
@@ -118,7 +124,7 @@ class Tab:
         self.page_errors = []
         self.context = browser.new_context(viewport=viewport, service_workers="block",
                                            color_scheme=scheme)
-        self.context.set_default_timeout(20_000)
+        self.context.set_default_timeout(HANG_MS)
         self.context.on("request", self._on_request)
         self.context.route("**/*", self._route)
         self.page = self.context.new_page()
@@ -164,14 +170,14 @@ class Tab:
             try:
                 self.page.wait_for_function(
                     "() => window.MathJax && MathJax.startup && MathJax.startup.promise",
-                    timeout=20_000)
+                    timeout=HANG_MS)
                 self.page.evaluate("() => MathJax.startup.promise.then(() => true)")
             except Exception as error:  # noqa: BLE001
                 problems.append(f"MathJax did not start: {error}")
         try:
             self.page.wait_for_function(
                 "() => [...document.querySelectorAll('div.dq8-replay')].every("
-                "div => div.dq8Player && div.dq8Player.rendered > 0)", timeout=20_000)
+                "div => div.dq8Player && div.dq8Player.rendered > 0)", timeout=HANG_MS)
         except Exception as error:  # noqa: BLE001
             problems.append(f"a 3D replay never drew its first frame: {error}")
         return problems

@@ -41,4 +41,4 @@ def test_solutions_are_hidden_until_clicked(lesson_page):
         code = solution.locator("pre").first
         assert not code.is_visible(), f"solution {index + 1} is shown before it is asked for"
         solution.locator("button.toggle-button").click()
-        code.wait_for(state="visible", timeout=5000)
+        code.wait_for(state="visible", timeout=60_000)   # a hang guard, not a time

@@ -251,7 +251,7 @@ def test_exercise_is_a_titled_box_with_its_solution_folded(browser, lab):
         assert not low, f"boxes whose text contrast is below {MIN_CONTRAST} (WCAG AA): {low}"
 
         solution.locator("summary").click()
-        code.wait_for(state="visible", timeout=5000)
+        code.wait_for(state="visible", timeout=60_000)   # a hang guard, not a time
         assert page.evaluate("() => jupyterapp.shell.currentWidget.context.model.dirty") is False, \
             "opening a solution marked the notebook as modified"
     finally:

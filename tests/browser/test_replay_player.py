@@ -12,7 +12,8 @@ one must be dark, plot included.
 
 Every sweep (a replay with a parameter slider): moving the slider from the
 keyboard changes the drawn scene and the plot and keeps the time; a switch
-redraws within 50 ms; the slider is reachable with Tab and labelled, and the
+redraws at once, in its input event (how long that takes is `make bench`'s,
+against its 50 ms budget); the slider is reachable with Tab and labelled, and the
 text description names the parameter and its values. Every plot's cursor
 follows Play, and Play never shows a frame before the one it started from.
 The lesson has its three sweeps. The JupyterLab test plays a replay and
@@ -21,6 +22,11 @@ down. A browser without DecompressionStream says so.
 
 Headless Chromium draws WebGL with SwiftShader (on the CPU). Run
 ``make book`` first; ``make test`` does both.
+
+No test here measures a time (issue 27): the tests that play a replay drive
+the player with a clock of their own (MANUAL_CLOCK), so that "real time"
+means "the frame due by the clock" whatever the machine's load, and every
+wait is for a condition (the next animation frames, a palette applied).
 """
 import json
 import re
@@ -43,12 +49,11 @@ def _has_replays(file):
 
 
 REPLAY_PAGES = [file for file in PAGES if _has_replays(file)]
-MEASURE_MS = 1500                # how long Play is timed (every replay lasts longer)
-TIMING_TOLERANCE = 0.25          # s a shown frame may be late beyond one interval
-SMOOTHNESS = 0.25                # share of the due frames drawn, at least: a player that stops drawing fails, SwiftShader on a loaded CPU passes
-PAUSE_WATCH_MS = 500
+# The steps of the manual clock while a replay plays, in intervals: on time,
+# then a late animation frame (the frame due by then is shown, not the next
+# one), then early ones (no frame before it is due).
+PLAY_STEPS = (0.5, 1, 1, 1, 3, 1, 0.25, 0.25, 1, 1)
 LIBRARY = "_static/dq8-replay.js"
-SWITCH_BUDGET_MS = 50            # issue 18: switching the parameter redraws within 50 ms
 LESSON_SWEEPS = {"τη_JL", "λ²", "η_d"}
 
 
@@ -107,7 +112,9 @@ def _state(tab, k):
 
 
 def _pixels(tab, k):
-    tab.page.wait_for_timeout(100)   # a requested frame is drawn on the next animation frame
+    # A requested frame is drawn on the next animation frame: wait for the
+    # one after it, not for a time.
+    tab.page.evaluate("() => new Promise(done => requestAnimationFrame(() => requestAnimationFrame(done)))")
     return tab.page.evaluate(_PIXELS_JS, _replays(tab).nth(k).element_handle())
 
 
@@ -175,38 +182,68 @@ def test_each_replay_is_drawn_and_has_a_text_alternative(tabs, file):
     assert not problems, "\n".join(problems)
 
 
-# Play from the first frame with the Play button, record every time the time
-# display changes (in the page, so that the test's own latency does not
-# count), then Pause with the same button and watch that nothing moves.
+# The page's clock and animation frames, replaced for the length of one
+# evaluate() by a clock the test moves: `clock.now` is what performance.now()
+# returns, `clock.frame()` runs the animation-frame callbacks queued so far
+# (with a time `clock.lag` ms behind the clock, as a late frame's is).
+MANUAL_CLOCK = """
+  const clock = {now: performance.now(), lag: 0, queue: []};
+  const realFrame = window.requestAnimationFrame;
+  performance.now = () => clock.now;
+  window.requestAnimationFrame = (callback) => clock.queue.push(callback);
+  clock.frame = () => {
+    const due = clock.queue;
+    clock.queue = [];
+    due.forEach(callback => callback(clock.now - clock.lag));
+  };
+  // One step of the clock: the player's step, then the render it asked for.
+  clock.step = (ms) => { clock.now += ms; clock.frame(); clock.frame(); };
+  clock.restore = () => {
+    delete performance.now;
+    window.requestAnimationFrame = realFrame;
+    clock.queue.forEach(callback => realFrame(callback));
+  };
+"""
+
+# Play from the first frame with the Play button, moving the manual clock by
+# PLAY_STEPS; after each step, what the time display, the slider and the
+# player show. Then Pause with the same button and move the clock on: nothing
+# may move.
 _PLAY_JS = """
-async ([div, ms, watch]) => {
-  const player = div.dq8Player, clock = div.querySelector('output');
+async ([div, steps]) => {
+  const player = div.dq8Player, shown = div.querySelector('output.dq8-replay-time');
   const button = div.querySelector('button.dq8-replay-play');
   const slider = div.querySelector('input.dq8-replay-slider');
-  player.pause();
-  slider.value = '0';
-  slider.dispatchEvent(new Event('input'));
-  await new Promise(resolve => requestAnimationFrame(resolve));
-  const records = [];
-  const observer = new MutationObserver(() => records.push(
-    [performance.now(), clock.textContent, Number(slider.value), player.frame]));
-  observer.observe(clock, {childList: true, characterData: true, subtree: true});
-  const rendered = player.rendered, started = performance.now();
-  button.click();
-  const playing = player.playing, label = button.textContent;
-  await new Promise(resolve => setTimeout(resolve, ms));
-  button.click();
-  const paused = {playing: player.playing, frame: player.frame, label: button.textContent};
-  const drawn = player.rendered - rendered, stopped = performance.now();
-  await new Promise(resolve => setTimeout(resolve, watch));
-  observer.disconnect();
-  return {started, stopped, records, playing, label, paused, drawn, later: player.frame,
-          startClock: records.length ? null : clock.textContent};
+""" + MANUAL_CLOCK + """
+  try {
+    player.pause();
+    slider.value = '0';
+    slider.dispatchEvent(new Event('input'));
+    clock.frame();
+    const rendered = player.rendered, started = clock.now;
+    button.click();
+    const playing = player.playing, label = button.textContent;
+    const records = [];
+    for (const ms of steps) {
+      clock.step(ms);
+      records.push([clock.now - started, shown.textContent, Number(slider.value), player.frame]);
+    }
+    button.click();
+    const paused = {playing: player.playing, frame: player.frame, label: button.textContent};
+    const drawn = player.rendered - rendered;
+    clock.step(20 * player.data.interval_ms);
+    return {records, playing, label, paused, drawn, later: player.frame};
+  } finally {
+    clock.restore();
+  }
 }
 """
 
 
 def _check_playback(tab, file, k):
+    """Play on the manual clock: each step shows the frame due by the clock,
+    in the slider and the time display, and draws it; Pause stops it. Then
+    Play on the page's own clock, until the frame has moved on."""
     problems = []
     div = _replays(tab).nth(k)
     div.scroll_into_view_if_needed()
@@ -215,38 +252,40 @@ def _check_playback(tab, file, k):
     duration = float(div.get_attribute("data-duration-s"))
     if abs((frames - 1) * interval / 1000 - duration) > 1e-3:
         problems.append(f"{frames} frames {interval:g} ms apart do not last {duration:g} s")
-    run = tab.page.evaluate(_PLAY_JS, [div.element_handle(), MEASURE_MS, PAUSE_WATCH_MS])
+    steps = [step * interval for step in PLAY_STEPS]
+    run = tab.page.evaluate(_PLAY_JS, [div.element_handle(), steps])
     if not run["playing"] or run["label"] != "Pause":
         problems.append(f"the Play button did not start it (its label reads {run['label']!r})")
     if run["paused"]["playing"] or run["paused"]["label"] != "Play":
         problems.append("the Pause button did not stop it")
     if run["later"] != run["paused"]["frame"]:
         problems.append(f"Pause did not stop it: frame {run['paused']['frame']} became {run['later']}")
-    records = [r for r in run["records"] if r[0] <= run["stopped"]]
-    before = [r for r in records if r[3] < 0]
-    if before:
-        problems.append(f"Play from frame 0 showed frame {before[0][3]} ({before[0][1]})")
-    if len(records) < 2:
-        problems.append(f"Play showed {len(records)} new frames in {MEASURE_MS} ms")
-        return [f"{_where(file, k)}: {p}" for p in problems], 0
-    first = float(re.fullmatch(r"t = (-?[\d.]+) s", records[0][1])[1]) - records[0][3] * interval / 1000
-    lags = []
-    for now, clock, slider, frame in records:
+    first = _clock_seconds({"clock": run["records"][0][1]}) - run["records"][0][3] * interval / 1000
+    changes, previous = 0, 0
+    for elapsed, clock, slider, frame in run["records"]:
+        due = min(frames - 1, int(elapsed // interval))
+        if frame != due:
+            problems.append(f"not real time: {elapsed:g} ms after Play it shows frame {frame}, "
+                            f"not frame {due}, the one due")
+            break
         shown = _clock_seconds({"clock": clock}) - first
         if slider != frame or abs(shown - frame * interval / 1000) > 1e-6:
             problems.append(f"frame {frame}: the slider reads {slider} and the time {clock}")
             break
-        lags.append((now - run["started"]) / 1000 - shown)
-    # Frame k is shown at k * interval after Play: never early, and late by at
-    # most one interval plus what a loaded CPU may add to a frame.
-    if min(lags) < -0.02 or max(lags) > interval / 1000 + TIMING_TOLERANCE:
-        problems.append(f"not real time: frames shown from {min(lags):+.3f} s to "
-                        f"{max(lags):+.3f} s off their simulated time")
-    wall = (run["stopped"] - run["started"]) / 1000
-    due = wall * 1000 / interval
-    if run["drawn"] < SMOOTHNESS * due:
-        problems.append(f"{run['drawn']} frames drawn in {wall:.2f} s, {due:.0f} due: not smooth")
-    return [f"{_where(file, k)}: {p}" for p in problems], run["drawn"] / wall
+        changes, previous = changes + (frame != previous), frame
+    if run["drawn"] < changes:
+        problems.append(f"{changes} frames shown but {run['drawn']} drawn")
+    # The page's own clock and animation frames: Play moves the frame on. A
+    # condition, not a time; the timeout only stops a hang.
+    handle = div.element_handle()
+    tab.page.evaluate("(div) => { div.dq8Player.setFrame(0); div.dq8Player.play(); }", handle)
+    try:
+        tab.page.wait_for_function("(div) => div.dq8Player.frame >= 3", arg=handle, timeout=60_000)
+    except Exception:  # noqa: BLE001 - reported with the others
+        problems.append("on the page's own clock, Play did not move past frame 2 in 60 s")
+    finally:
+        tab.page.evaluate("(div) => div.dq8Player.pause()", handle)
+    return [f"{_where(file, k)}: {p}" for p in problems], run["drawn"]
 
 
 @pytest.mark.parametrize("file", REPLAY_PAGES)
@@ -269,19 +308,20 @@ def test_play_advances_the_simulated_time_in_real_time(tabs, file):
 # does on a loaded machine: Play from frame 5 must never show frame 4.
 _EARLY_FRAMES_JS = """
 async (div) => {
-  const player = div.dq8Player, original = window.requestAnimationFrame, shown = [];
-  window.requestAnimationFrame = (callback) => original((time) => callback(time - 30));
+  const player = div.dq8Player, shown = [];
+""" + MANUAL_CLOCK + """
   try {
+    clock.lag = 30;
     player.pause();
     player.setFrame(5);
-    const observer = new MutationObserver(() => shown.push(player.frame));
-    observer.observe(div.querySelector('output.dq8-replay-time'), {childList: true, subtree: true});
     player.play();
-    await new Promise(resolve => setTimeout(resolve, 300));
+    for (let i = 0; i < 8; i++) {
+      clock.step(player.data.interval_ms / 2);
+      shown.push(player.frame);
+    }
     player.pause();
-    observer.disconnect();
   } finally {
-    window.requestAnimationFrame = original;
+    clock.restore();
   }
   return shown;
 }
@@ -341,7 +381,7 @@ def test_a_drag_and_the_keyboard_turn_the_view(tabs, file):
                 page.keyboard.press(" ")
             try:
                 page.wait_for_function(f"(div) => div.dq8Player.playing === {playing}", arg=handle,
-                                       timeout=5_000)
+                                       timeout=60_000)   # a hang guard, not a time
             except Exception:  # noqa: BLE001
                 problems.append(f"{_where(file, k)}: {key!r} on Play did not "
                                 f"{'play' if playing == 'true' else 'pause'} it")
@@ -379,7 +419,10 @@ def _dark(tab):
     tab.page.evaluate("""() => { localStorage.setItem('mode', 'dark');
         document.documentElement.dataset.mode = 'dark';
         document.documentElement.dataset.theme = 'dark'; }""")
-    tab.page.wait_for_timeout(200)
+    # The players follow the theme: wait for it (a condition, not a time;
+    # the timeout only stops a hang).
+    tab.page.wait_for_function("() => [...document.querySelectorAll('div.dq8-replay')]"
+                               ".every(div => div.dataset.palette === 'dark')", timeout=60_000)
 
 
 @pytest.mark.parametrize("file", REPLAY_PAGES)
@@ -492,68 +535,60 @@ def test_moving_the_parameter_slider_changes_the_scene_and_the_plot_and_keeps_th
     assert not problems, "\n".join(problems)
 
 
-# Every run in turn, twice: the time from the input event to the drawn 3D
-# view (gl.finish) and plot (a pixel read).
+# Every run in turn, twice: each input event draws the new run's 3D view
+# before it returns, without waiting for an animation frame (how long it
+# takes is `make bench`'s: a time is no test's, issue 27).
 _SWITCH_JS = """
 (div) => {
   const player = div.dq8Player, slider = div.querySelector('input.dq8-replay-run-slider');
-  const gl = player.renderer.getContext(), plot = div.querySelector('canvas.dq8-replay-plot-canvas');
-  const start = player.run, times = [];
+  const start = player.run, switches = [];
   for (let round = 0; round < 2; round++) {
     for (let index = 0; index < player.runs.length; index++) {
       const next = (start + 1 + index) % player.runs.length, drawn = player.rendered;
-      const t0 = performance.now();
       slider.value = String(next);
       slider.dispatchEvent(new Event('input'));
-      gl.finish();
-      if (plot) plot.getContext('2d').getImageData(0, 0, 1, 1);
-      times.push(performance.now() - t0);
       if (player.run !== next) return {error: `run ${player.run} shown, not ${next}`};
-      if (player.rendered === drawn) return {error: `the switch to run ${next} drew nothing`};
+      if (player.rendered === drawn) return {error: `the switch to run ${next} drew nothing at once`};
+      switches.push(next);
     }
   }
-  return {times};
+  return {switches};
 }
 """
 
 
 @pytest.mark.parametrize("file", SWEEP_PAGES)
-def test_switching_the_parameter_redraws_within_50_ms(tabs, file):
+def test_switching_the_parameter_redraws_at_once(tabs, file):
     tab = tabs(file)
-    problems = []
     for k, div in _sweeps(tab):
         result = tab.page.evaluate(_SWITCH_JS, div.element_handle())
         assert "error" not in result, f"{_where(file, k)}: {result.get('error')}"
-        times = sorted(result["times"])
-        median = times[len(times) // 2]
-        # The median: one switch preempted by another process on the shared
-        # machine is not the player's time (the largest is reported).
-        if median > SWITCH_BUDGET_MS:
-            problems.append(f"{_where(file, k)}: a switch redraws in {median:.1f} ms (median; "
-                            f"largest {times[-1]:.1f} ms), over {SWITCH_BUDGET_MS} ms")
-    assert not problems, "\n".join(problems)
+        runs = len(_parameter(tab, k)["values"])
+        assert len(result["switches"]) == 2 * runs, result
 
 
-# Play from the start; at each new frame, the cursor's position against the
-# plot's x of that frame's time.
+# Play from the start for ms of the manual clock, one frame at a time; at
+# each frame, the cursor's position against the plot's x of that frame's time.
 _CURSOR_JS = """
 async ([div, ms]) => {
-  const player = div.dq8Player, plot = player.plot, clock = div.querySelector('output.dq8-replay-time');
-  player.pause();
-  player.setFrame(0);
-  await new Promise(resolve => requestAnimationFrame(resolve));
-  const records = [];
-  const observer = new MutationObserver(() => {
-    const box = plot.cursor.getBoundingClientRect(), area = plot.box.getBoundingClientRect();
-    records.push({frame: player.frame, drawn: box.left + box.width / 2 - area.left - plot.box.clientLeft,
-                  expected: plot.xOf(player.timeOf(player.frame)), left: plot.area().left,
-                  right: plot.area().right});
-  });
-  observer.observe(clock, {childList: true, characterData: true, subtree: true});
-  player.play();
-  await new Promise(resolve => setTimeout(resolve, ms));
-  player.pause();
-  observer.disconnect();
+  const player = div.dq8Player, plot = player.plot, records = [];
+""" + MANUAL_CLOCK + """
+  try {
+    player.pause();
+    player.setFrame(0);
+    clock.frame();
+    player.play();
+    for (let t = 0; t < ms; t += player.data.interval_ms) {
+      clock.step(player.data.interval_ms);
+      const box = plot.cursor.getBoundingClientRect(), area = plot.box.getBoundingClientRect();
+      records.push({frame: player.frame, drawn: box.left + box.width / 2 - area.left - plot.box.clientLeft,
+                    expected: plot.xOf(player.timeOf(player.frame)), left: plot.area().left,
+                    right: plot.area().right});
+    }
+    player.pause();
+  } finally {
+    clock.restore();
+  }
   return records;
 }
 """
@@ -571,7 +606,7 @@ def test_the_plot_cursor_follows_play(tabs, file):
         div.scroll_into_view_if_needed()
         records = tab.page.evaluate(_CURSOR_JS, [div.element_handle(), 1000])
         if len(records) < 5:
-            problems.append(f"{_where(file, k)}: {len(records)} frames in 1 s of Play")
+            problems.append(f"{_where(file, k)}: {len(records)} frames in 1 s of Play (manual clock)")
             continue
         off = [r for r in records if abs(r["drawn"] - r["expected"]) > 1.0]
         if off:
@@ -590,17 +625,22 @@ def test_the_plot_cursor_follows_play(tabs, file):
 _SWITCH_WHILE_PLAYING_JS = """
 async (div) => {
   const player = div.dq8Player, slider = div.querySelector('input.dq8-replay-run-slider');
-  player.setFrame(0);
-  player.play();
-  await new Promise(resolve => setTimeout(resolve, 400));
-  const before = player.frame, next = (player.run + 1) % player.runs.length;
-  slider.value = String(next);
-  slider.dispatchEvent(new Event('input'));
-  const after = player.frame, playing = player.playing;
-  await new Promise(resolve => setTimeout(resolve, 300));
-  const later = player.frame;
-  player.pause();
-  return {before, after, playing, later, run: player.run, next};
+""" + MANUAL_CLOCK + """
+  try {
+    player.setFrame(0);
+    player.play();
+    clock.step(400);
+    const before = player.frame, next = (player.run + 1) % player.runs.length;
+    slider.value = String(next);
+    slider.dispatchEvent(new Event('input'));
+    const after = player.frame, playing = player.playing;
+    clock.step(300);
+    const later = player.frame;
+    player.pause();
+    return {before, after, playing, later, run: player.run, next};
+  } finally {
+    clock.restore();
+  }
 }
 """
 
@@ -654,7 +694,7 @@ def test_a_browser_without_decompression_says_so_and_keeps_the_description(brows
         page.on("pageerror", lambda error: errors.append(str(error)))
         page.goto(f"{site}/{REPLAY_PAGES[0]}.html", wait_until="load")
         page.wait_for_function("() => document.querySelectorAll('.dq8-replay-error').length"
-                               " === document.querySelectorAll('div.dq8-replay').length", timeout=20_000)
+                               " === document.querySelectorAll('div.dq8-replay').length", timeout=120_000)  # a hang guard
         shown = page.evaluate("() => [...document.querySelectorAll('div.dq8-replay')].map(d => ["
                               "d.querySelector('.dq8-replay-error').textContent,"
                               " !!d.querySelector('canvas'),"
@@ -754,7 +794,10 @@ def _play_in_jupyterlab(browser, base, token):
                           "{theme: name})", name)
             page.wait_for_function(f"() => document.body.dataset.jpThemeLight === '{light}'",
                                    timeout=60_000)
-            page.wait_for_timeout(500)
+            palette = "light" if light == "true" else "dark"   # the replays follow it
+            page.wait_for_function("(palette) => [...document.querySelectorAll('div.dq8-replay')]"
+                                   ".every(div => div.dataset.palette === palette)", arg=palette,
+                                   timeout=60_000)
 
         theme("JupyterLab Light", "true")
         for k in range(LAB_REPLAYS):
