@@ -8,6 +8,10 @@ the path, see ``pythonpath`` in pyproject.toml).
 Every test under ``tests/browser/`` needs Debian's Chromium and gets the
 ``browser`` marker, so ``pytest -m "not browser"`` runs everything else on a
 machine without it.
+
+No test may depend on how fast the machine is (issue 27): hypothesis has no
+deadline here, and ``-n 2 --dist loadfile`` puts the tests that share a
+notebook's run on one worker (SHARED_RUNS), so that it runs once.
 """
 import os
 from pathlib import Path
@@ -38,6 +42,39 @@ HTML = ROOT / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
 
 BROWSER_TESTS = Path(__file__).resolve().parent / "browser"
+
+
+#: Tests that read a notebook's run in this process (notebook_cells.run_cells
+#: keeps one run of each notebook per process), by the test file whose run
+#: they share: `-n 2 --dist loadfile` then gives them that file's worker, and
+#: the notebook runs once instead of once per file.
+SHARED_RUNS = {
+    "tests/notebooks/test_execution_budget.py::": {
+        "[dq8_optimization_based_robot_control]": "tests/lesson/test_lesson_physics.py",
+        "[dq8_going_further]": "tests/going_further/test_going_further_physics.py",
+    },
+}
+
+
+def shared_run_scope(nodeid):
+    """The test file whose worker the test ``nodeid`` should run on, or None."""
+    for prefix, by_id in SHARED_RUNS.items():
+        if nodeid.startswith(prefix):
+            return next((scope for suffix, scope in by_id.items() if nodeid.endswith(suffix)), None)
+    return None
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """--dist loadfile, with the tests of SHARED_RUNS on their run's worker."""
+    if config.getvalue("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class SharedRunScheduling(LoadFileScheduling):
+        def _split_scope(self, nodeid):
+            return shared_run_scope(nodeid) or super()._split_scope(nodeid)
+
+    return SharedRunScheduling(config, log)
 
 
 def pytest_collection_modifyitems(items):

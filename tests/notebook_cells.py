@@ -33,17 +33,30 @@ class Run:
     work: dict        #: {"qp_solves": n, "figures": n}, the whole run's counts
 
 
+#: path -> its Run, for the runs without ``append``: each notebook's cells
+#: run once per process, whatever the number of test files that read them.
+_RUNS = {}
+
+
 def run_cells(path, append=None):
     """Run the code cells of the notebook ``path``, in order, skipping the
-    cells tagged SKIP_TAG.
+    cells tagged SKIP_TAG. Without ``append`` the run is made once per
+    process and shared: a test reads its namespace, never changes it.
 
     :param append: {cell id: code} added at the end of those cells first
         (for example an exercise's worked solution after its answer cell).
     :raises RuntimeError: naming the cell, when a cell fails.
     """
+    if not append:
+        if path not in _RUNS:
+            _RUNS[path] = _run(path, {})
+        return _RUNS[path]
+    return _run(path, dict(append))
+
+
+def _run(path, append):
     from IPython.core.interactiveshell import InteractiveShell
 
-    append = dict(append or {})
     notebook = nbformat.read(path, as_version=4)
     unknown = set(append) - {cell.get("id") for cell in notebook.cells}
     if unknown:
