@@ -14,7 +14,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
@@ -253,8 +252,9 @@ def test_a_child_holding_the_output_open_does_not_hold_the_grader(tmp_path):
                        "import subprocess as _sp\n_sp.Popen(['sleep', '600'])\n")
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
-    run = report["runs"]["sphere"]
-    assert not run["timed_out"] and run["seconds"] < 60
+    # Held until the child's 600 s sleep, the run would reach the time limit
+    # (120 s): timed_out is the load-proof test of it, not the seconds taken.
+    assert not report["runs"]["sphere"]["timed_out"]
 
 
 def test_a_daemon_that_outlives_its_parent_is_killed(tmp_path):
@@ -277,9 +277,9 @@ def test_a_daemon_that_outlives_its_parent_is_killed(tmp_path):
 def test_an_endless_print_is_stopped_at_the_file_size_limit(tmp_path):
     folder = at_import(reference(tmp_path / "sub"), SPHERE,
                        "while True:\n    print('x' * 1000)\n")
-    started = time.monotonic()
     report = graded(folder)
-    assert time.monotonic() - started < 60
+    # Stopped by the file-size limit, not by the time limit.
+    assert not report["runs"]["sphere"]["timed_out"]
     assert failed(report) == SPHERE_RUN
     reason = reason_of(report, "sphere")
     assert "OSError: [Errno 27] File too large (at vs050_entry_sphere_constraint.py:" in reason
@@ -319,10 +319,14 @@ def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
         "        _os.fork()\n"
         "    except OSError:\n"
         "        _time.sleep(0.05)\n"))
-    started = time.monotonic()
     report = graded(folder, time_limit=20)
-    assert time.monotonic() - started < 60
-    assert failed(report) == SPHERE_RUN
+    assert SPHERE_RUN <= failed(report)
+    # The other runs are graded on their own: on a quiet machine they pass; on
+    # a loaded one the 20 s can stop them too (issue 27), but never the bomb,
+    # whose processes are the sphere run's alone.
+    for number in failed(report) - SPHERE_RUN:
+        why = reasons(report)[number]
+        assert "the time limit of 20 s" in why and "process limit" not in why, why
     limit = grade.sandbox.Limits().processes
     assert (f"the run was stopped at the time limit of 20 s (an endless loop, or a run "
             f"far slower than the task needs); {limit} processes were running, at the "

@@ -4,7 +4,6 @@ links, bytecode is dropped, and a class's entries get unique report names.
 """
 import os
 import stat
-import time
 import zipfile
 
 import pytest
@@ -76,9 +75,10 @@ def test_a_zip_is_refused_before_extraction(tmp_path, entries, message):
     assert not (tmp_path / "scratch" / "submission").exists(), "something was extracted"
 
 
-def test_a_zip_bomb_is_refused_at_once_and_the_grader_stays_up(tmp_path):
+def test_a_zip_bomb_is_refused_at_once_and_the_grader_stays_up(tmp_path, monkeypatch):
     """0.2 MB that would expand to 200 MiB: refused from its header, before
-    a byte is extracted; the report says why, in every criterion."""
+    a byte is extracted (no entry is opened, nothing runs); the report says
+    why, in every criterion."""
     archive = tmp_path / "bomb.zip"
     with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as bundle:
         bundle.writestr(MARKER, b"")
@@ -86,9 +86,11 @@ def test_a_zip_bomb_is_refused_at_once_and_the_grader_stays_up(tmp_path):
             for _ in range(200):
                 sink.write(bytes(2 ** 20))
     assert archive.stat().st_size < 1e6
-    started = time.monotonic()
+    opened, zip_open = [], zipfile.ZipFile.open
+    monkeypatch.setattr(zipfile.ZipFile, "open", lambda bundle, name, *rest, **options: (
+        opened.append(name), zip_open(bundle, name, *rest, **options))[1])
     report = graded(archive)
-    assert time.monotonic() - started < 5
+    assert opened == [] and report["runs"] == {}
     assert failed(report) == ALL
     assert all("bomb.zip would expand to 200.0 MiB, more than 50.0 MiB: not a homework "
                "submission" in reason for reason in reasons(report).values())
