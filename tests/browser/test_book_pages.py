@@ -291,7 +291,7 @@ async () => {
   await Promise.all(images.map(img => img.complete ? null : new Promise(done => {
     img.addEventListener('load', done, {once: true});
     img.addEventListener('error', done, {once: true});
-    setTimeout(done, 10000);
+    setTimeout(done, 60000);   // a hang guard, not a time an image must load in
   })));
   return images.map(img => ({
     src: (img.getAttribute('src') || '(no src)').slice(0, 120), id: img.id, alt: img.alt,

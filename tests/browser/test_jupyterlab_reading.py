@@ -120,12 +120,13 @@ _RENDER_EVERY_MARKDOWN_CELL = """async () => {
     const cell = notebook.widgets[i];
     if (cell.model.type !== 'markdown') continue;
     await notebook.scrollToItem(i, 'start');
-    for (let t = 0; t < 100 && !(cell.rendered && cell.node.querySelector('.jp-RenderedMarkdown')
+    // Up to 60 s a cell (1200 x 50 ms): a hang guard, not a time to render in.
+    for (let t = 0; t < 1200 && !(cell.rendered && cell.node.querySelector('.jp-RenderedMarkdown')
                                  && cell.node.querySelector('.jp-RenderedMarkdown').childElementCount); t++)
       await new Promise(r => setTimeout(r, 50));
     const rendered = cell.node.querySelector('.jp-RenderedMarkdown');
     // MathJax typesets asynchronously: wait until no $ delimiter is left.
-    for (let t = 0; t < 100 && rendered && /\\$[^$]+\\$/.test(rendered.innerText); t++)
+    for (let t = 0; t < 1200 && rendered && /\\$[^$]+\\$/.test(rendered.innerText); t++)
       await new Promise(r => setTimeout(r, 50));
     const copy = rendered ? rendered.cloneNode(true) : null;
     if (copy) copy.querySelectorAll('mjx-container').forEach(m => m.replaceWith('[math]'));
