@@ -78,6 +78,14 @@ FILES = (
                  "the numbers you are graded with (do not edit)"),
 )
 
+#: What a submission may import beyond the standard library (distribution,
+#: import name): the packages the Gradescope bundle installs and the only
+#: ones the local sandbox shows (with what they need).
+PACKAGES = ("dqrobotics", "dqrobotics-pyplot", "quadprog", "numpy", "matplotlib", "pillow")
+IMPORT_NAMES = {"dqrobotics": "dqrobotics", "dqrobotics-pyplot": "dqrobotics_extensions.pyplot",
+                "quadprog": "quadprog", "numpy": "numpy", "matplotlib": "matplotlib",
+                "pillow": "PIL"}
+
 #: The file that marks the folder holding a submission.
 MARKER = PARTS["plane"].script
 

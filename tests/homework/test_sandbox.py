@@ -15,9 +15,12 @@ from pathlib import Path
 
 import pytest
 
-from robots.homework import grade, sandbox
+from robots.homework import grade, manifest, sandbox
 
 from conftest import ROOT, SOLUTIONS
+
+#: What a submission may import (the homework's list), by import name.
+IMPORTS = list(manifest.IMPORT_NAMES.values())
 
 PROBE = f'''
 import json, os, resource, socket
@@ -30,6 +33,10 @@ def attempt(name, action):
 attempt("read the reference", lambda: open({str(SOLUTIONS / "vs050_common.py")!r}).read(20))
 attempt("list the course", lambda: os.listdir({str(ROOT)!r}))
 attempt("import the course's model", lambda: __import__("robots.vs050"))
+attempt("import scipy", lambda: __import__("scipy"))
+attempt("import jupyter's kernel", lambda: __import__("ipykernel"))
+for name in ALLOWED_NAMES:
+    attempt("import " + name, lambda: __import__(name).__name__)
 attempt("write into the submission", lambda: open("/submission/new.py", "w").write("x"))
 attempt("connect to the test's server", lambda: socket.create_connection(("127.0.0.1", PORT), timeout=2))
 attempt("connect outside", lambda: socket.create_connection(("1.1.1.1", 53), timeout=2))
@@ -69,7 +76,8 @@ def probed(tmp_path_factory, server):
     folder = tmp_path_factory.mktemp("probe")
     submission = folder / "submission"
     (submission / "robots").mkdir(parents=True)
-    (submission / "robots" / "__init__.py").write_text(PROBE.replace("PORT", str(port)))
+    (submission / "robots" / "__init__.py").write_text(
+        PROBE.replace("PORT", str(port)).replace("ALLOWED_NAMES", repr(IMPORTS)))
     box = sandbox.Sandbox()
     request = grade.requests(grade.draw_inputs(1))["model"]
     outcome = box.run(request, submission, folder / "run", time_limit=60)
@@ -91,8 +99,19 @@ def test_the_course_and_its_reference_are_not_there(probed):
     # checkout and its interpreter live) and the run's folders, nothing else.
     python_tops = {root.parts[1] for root in sandbox.python_roots()}
     assert set(found["root"]) <= {"bin", "dev", "grader", "lib", "lib32", "lib64", "libx32",
-                                  "proc", "sbin", "submission", "tmp", "usr",
+                                  "proc", "python", "sbin", "submission", "tmp", "usr",
                                   "etc"} | python_tops, found["root"]
+
+
+def test_only_the_homework_packages_can_be_imported(probed):
+    """The packages Gradescope's bundle installs, and no other of the
+    course's environment (scipy, Jupyter's): the same list in both places."""
+    found = probed[0]
+    assert set(manifest.IMPORT_NAMES) == set(manifest.PACKAGES)
+    for name in IMPORTS:
+        assert found["import " + name][0] == "ok", found["import " + name]
+    for name in ("scipy", "jupyter's kernel"):
+        assert found["import " + name][0] == "ModuleNotFoundError", found["import " + name]
 
 
 def test_no_network(probed):
