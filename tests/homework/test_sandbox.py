@@ -5,9 +5,17 @@ what it finds, run by the grader's own Sandbox and runner.
 What it must find: only itself and Python (no course, no reference, no
 other files of the machine), no network, a read-only copy of itself in
 which no bytecode is written, an unprivileged uid, no process of the
-grader's, a clean environment; and the limits the runner set.
+grader's, a clean environment, only the homework's packages; and the
+limits the runner set.
+
+Then the same Sandbox on each machine it may find (simulated here, see
+isolation_kit.py): a process the submission leaves behind is dead before
+the run returns and cannot touch the results; where nothing can isolate a
+run, nothing runs.
 """
 import json
+import os
+import signal
 import socket
 import sys
 import threading
@@ -18,6 +26,7 @@ import pytest
 from robots.homework import grade, manifest, sandbox
 
 from conftest import ROOT, SOLUTIONS
+from isolation_kit import MACHINES, processes_with, run_one
 
 #: What a submission may import (the homework's list), by import name.
 IMPORTS = list(manifest.IMPORT_NAMES.values())
@@ -155,3 +164,68 @@ def test_the_cpu_time_limit_is_named(tmp_path):
     assert outcome.exit_code == 128 + 24
     assert run.value("fkm") == (None, "the run was killed (SIGXCPU): it reached the "
                                       "CPU-time limit (61 s)")
+
+
+# ------------------------------------------- on every machine it may find --
+# Each test runs the grader's Sandbox in a simulated machine
+# (isolation_kit.MACHINES), on a submission that leaves a process behind,
+# in a session of its own, which keeps writing into a results file of the
+# layout Gradescope has (root's, readable by all).
+
+LINGERING_MACHINES = [name for name in MACHINES if MACHINES[name][2] != "none"]
+
+
+@pytest.mark.parametrize("machine", LINGERING_MACHINES)
+def test_a_process_left_behind_is_dead_before_the_run_returns(machine):
+    report = run_one(machine)
+    assert report["mode"] == MACHINES[machine][2], report["probe"]
+    assert report["description"] == sandbox.Sandbox(
+        isolation=sandbox.Isolation(report["mode"], report["description"])).description
+    assert report["start_error"] is None and report["exit_code"] == 0, report
+    # It was there (it said so on the pipe the runner inherits, read by talk)...
+    uid = report["uid"]
+    if uid is not None:
+        assert uid >= sandbox.UID_BASE
+    else:
+        assert machine == "rootless container"   # only root is mapped there
+        uid = 0                                  # root of its own user namespace
+    assert report["heard"] == [f"left behind as uid {uid}\nthe runner goes on\n"]
+    # ... and it is gone when the run returns, having changed nothing.
+    assert report["alive_at_return"] == [] and report["alive_later"] == []
+    assert report["target"] == "graded\n"
+
+
+def test_without_the_sandbox_the_same_process_rewrites_the_results():
+    """The attack of the test above is real: unisolated, it outlives the run
+    (its own session escapes the kill of the run's process group)."""
+    report = run_one("bubblewrap", sandboxed=False)
+    try:
+        assert report["mode"] == "none"
+        assert report["alive_later"], "the process left behind is gone"
+        assert report["target"] == "tampered\n"
+    finally:
+        for pid in processes_with(report["mark"]):
+            os.kill(pid, signal.SIGKILL)
+
+
+@pytest.mark.parametrize("machine", ["bubblewrap", "Docker without CAP_SYS_ADMIN"])
+def test_talk_returns_when_the_time_limit_ends_a_run(machine):
+    """A run that holds its pipe open and never ends: the time limit kills
+    it while talk reads, the pipe breaks, talk returns."""
+    report = run_one(machine, kind="hanging", time_limit=5)
+    assert report["mode"] == MACHINES[machine][2]
+    assert report["timed_out"] and report["exit_code"] == 128 + signal.SIGKILL
+    assert report["heard"] == ["hanging\n"]
+    assert report["alive_at_return"] == []
+
+
+def test_where_nothing_can_isolate_a_run_nothing_runs():
+    """A rootless container without bubblewrap: no namespace, no other uid.
+    The submission is not run (never as root unisolated), and why is said."""
+    report = run_one("nothing possible")
+    assert report["mode"] == "none"
+    assert "no bubblewrap at /nonexistent/bwrap" in report["probe"]
+    assert "cannot start a process as another uid" in report["probe"]
+    assert report["start_error"].startswith("the grader cannot isolate the submission here")
+    assert report["heard"] == [] and report["records"] == []
+    assert report["alive_later"] == [] and report["target"] == "graded\n"
