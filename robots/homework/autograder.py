@@ -33,6 +33,7 @@ import json
 import os
 import re
 import sys
+import textwrap
 import zipfile
 from pathlib import Path
 
@@ -54,7 +55,7 @@ HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "sphere_row
 #: (the venv stays readable: the runs' Python is there).
 CLOSED = ("source", "submission", "results")
 
-STUB_INIT = '''"The DQ8 homework's grader, alone: this bundle has none of the course's
+STUB_INIT = '''"""The DQ8 homework's grader, alone: this bundle has none of the course's
 robot models (a submission brings its own ``robots`` package)."""
 '''
 
@@ -118,14 +119,15 @@ README = """DQ8 homework: the Gradescope autograder
 2. In its Configure Autograder page, choose the base image Ubuntu 24.04
    (22.04 works too: setup.sh then installs Python 3.12), upload this zip
    as it is (setup.sh and run_autograder at its root), and build the image
-   (a few minutes: bubblewrap, Python and {packages}).
+   (a few minutes: bubblewrap, Python and the packages of
+   requirements.txt).
 3. Test it with the starter, which must score 0, and with a correct
    submission: a zip of the folder, or its files with the robots/ folder.
 4. Students upload their folder (or its zip). Each run is isolated as the
    container allows (on Gradescope: a fresh unprivileged user per run); the
    output's first line and extra_data.isolation say which.
 
-Students may import only {imports} and the standard library.
+{imports}
 """
 
 class BundleError(ValueError):
@@ -182,8 +184,9 @@ def build(folder, after_due_date=False):
             ' --root "$ROOT" \n', ' --root "$ROOT"\n'), executable=True)
         _add(bundle, "requirements.txt", requirements())
         _add(bundle, "README.txt", README.format(
-            total=len(grade.CRITERIA), packages=", ".join(PACKAGES),
-            imports=imports_line()))
+            total=len(grade.CRITERIA), imports=textwrap.fill(
+                f"Students may import only {imports_line()} and the standard "
+                f"library (what the bundle installs).", 76)))
         _add(bundle, "grader/robots/__init__.py", STUB_INIT)
         for name in GRADER_FILES:
             _add(bundle, f"grader/robots/homework/{name}", (HERE / name).read_bytes())

@@ -1,20 +1,32 @@
-"""The Gradescope autograder (robots.homework.autograder): its zip holds the
-grader and not the reference solution, and its run_autograder grades a
-submission in a simulated /autograder layout (a temporary folder, named by
-DQ8_AUTOGRADER_ROOT), in the sandbox, into results.json; where the sandbox
-cannot run it says so and grades with --no-sandbox.
+"""The Gradescope autograder (robots.homework.autograder).
+
+- Its zip holds the grader and not the reference solution, a README with
+  the upload steps, and exactly the packages the local sandbox shows.
+- Its setup.sh, on simulated Ubuntu 22.04 and 24.04 images (commands
+  stubbed: apt-get, add-apt-repository, the image's Pythons), finds a
+  Python >= 3.11 or installs 3.12, and installs the bundle's list.
+- Its run_autograder grades a submission in a simulated /autograder layout
+  (a temporary folder, named by DQ8_AUTOGRADER_ROOT) on each machine the
+  grader may find (isolation_kit.MACHINES): the reference gets every point,
+  the isolation is named in the output and in extra_data, and a process the
+  submission leaves behind cannot rewrite results.json. Where nothing can
+  isolate a run, nothing is graded.
 """
 import json
 import os
+import stat
 import subprocess
 import sys
+import time
 import zipfile
+from pathlib import Path
 
 import pytest
 
-from robots.homework import autograder, grade, manifest
+from robots.homework import autograder, grade, manifest, sandbox
 
 from conftest import ROOT
+from isolation_kit import MACHINES, on, processes_with, token
 from submission_kit import ALL, reference
 
 
@@ -28,6 +40,11 @@ def bundle(tmp_path_factory):
     return folder / "autograder.zip"
 
 
+def texts_of(bundle):
+    with zipfile.ZipFile(bundle) as archive:
+        return {name: archive.read(name).decode() for name in archive.namelist()}
+
+
 def layout(root, bundle):
     """Gradescope's folders: the zip unpacked in source/, a submission, results/."""
     with zipfile.ZipFile(bundle) as archive:
@@ -35,21 +52,23 @@ def layout(root, bundle):
     for name in ("setup.sh", "run_autograder"):
         (root / "source" / name).chmod(0o755)
     (root / "results").mkdir()
+    # As on Gradescope, every user may enter /autograder and read its results.
+    for path in (root.parent, root, root / "results"):
+        path.chmod(0o755)
     return root
 
 
-def run_autograder(root, **environment):
-    return subprocess.run(["bash", str(root / "source" / "run_autograder")],
-                          capture_output=True, text=True, timeout=600,
-                          env={"PATH": "/usr/bin:/bin", "DQ8_AUTOGRADER_ROOT": str(root),
-                               "DQ8_AUTOGRADER_PYTHON": sys.executable, **environment})
+def run_autograder(root, machine="bubblewrap", **environment):
+    environment = {"PATH": "/usr/bin:/bin", "DQ8_AUTOGRADER_ROOT": str(root),
+                   "DQ8_AUTOGRADER_PYTHON": sys.executable, **environment}
+    return on(machine, ["bash", str(root / "source" / "run_autograder")], environment,
+              timeout=900)
 
 
 def test_the_zip_holds_the_grader_and_no_reference_solution(bundle):
-    with zipfile.ZipFile(bundle) as archive:
-        names = set(archive.namelist())
-        texts = {name: archive.read(name).decode() for name in names}
-    assert {"setup.sh", "run_autograder", "requirements.txt",
+    texts = texts_of(bundle)
+    names = set(texts)
+    assert {"setup.sh", "run_autograder", "requirements.txt", "README.txt",
             "grader/robots/__init__.py",
             "grader/notebooks/solutions/homework_tolerances.py"} <= names
     assert {f"grader/robots/homework/{name}" for name in autograder.GRADER_FILES} <= names
@@ -62,53 +81,229 @@ def test_the_zip_holds_the_grader_and_no_reference_solution(bundle):
             for name, text in texts.items():
                 assert marker not in text, f"{name} holds code of {file.path}"
             assert not any(name.endswith("/" + file.path) for name in names)
-    # The pins are the course's.
-    pinned = (ROOT / "requirements.txt").read_text().splitlines()
-    for line in texts["requirements.txt"].splitlines():
-        assert line in pinned
-    assert "apt-get install" in texts["setup.sh"] and "bubblewrap" in texts["setup.sh"]
     for name in ("setup.sh", "run_autograder"):
         assert subprocess.run(["bash", "-n"], input=texts[name], text=True).returncode == 0
-        mode = archive_mode(bundle, name)
-        assert mode & 0o111, f"{name} is not executable"
+        with zipfile.ZipFile(bundle) as archive:
+            assert (archive.getinfo(name).external_attr >> 16) & 0o111, name
+    # The README: the upload steps, and what a student may import.
+    readme = texts["README.txt"]
+    assert "Ubuntu 24.04" in readme and "upload this zip" in readme
+    assert " ".join(readme.split()).count(autograder.imports_line()) == 1
 
 
-def archive_mode(bundle, name):
-    with zipfile.ZipFile(bundle) as archive:
-        return archive.getinfo(name).external_attr >> 16
+def test_the_bundle_installs_exactly_what_the_sandbox_shows(bundle):
+    """requirements.txt: the homework's packages at the course's pins and
+    what they need, the same distributions as the sandbox's Python view."""
+    lines = texts_of(bundle)["requirements.txt"].splitlines()
+    pinned = dict(line.split("==") for line in lines)
+    shown = sandbox.distributions(manifest.PACKAGES)
+    assert {sandbox._key(name) for name in pinned} == set(shown)
+    for name, version in pinned.items():
+        assert shown[sandbox._key(name)].version == version
+    course = (ROOT / "requirements.txt").read_text().splitlines()
+    for name in manifest.PACKAGES:
+        assert f"{name}=={pinned[name]}" in course
+    # Not in it: what the course has beyond the homework's list.
+    assert "scipy" not in pinned and "ipykernel" not in pinned
+    # What the sandbox shows is made of those distributions' files only.
+    view = sandbox.python_view()
+    site = next((view.folder / "lib").glob("python*/site-packages"))
+    assert {entry.name for entry in site.iterdir()} == {
+        entry.name for entry in sandbox.site_entries(manifest.PACKAGES)}
 
 
-def test_run_autograder_grades_the_reference_in_the_sandbox(bundle, tmp_path):
+# --------------------------------------------------------------- setup.sh --
+
+STUB = """#!/bin/bash
+echo "$(/usr/bin/basename "$0") $*" >> "$LOG"
+"""
+
+#: An image's Python: its version (-V), the version check setup.sh makes,
+#: and a venv whose python logs what pip is asked to install.
+PYTHON_STUB = STUB + """case "$1" in
+  -V) echo "Python VERSION" ;;
+  -c) case "$2" in
+        *version_info*) exit NEWER ;;
+        *ensurepip*) exit 0 ;;
+      esac ;;
+  -m) if [ "$2" = venv ]; then
+        /usr/bin/mkdir -p "$3/bin"
+        printf '%s\\n' '#!/bin/bash' 'echo "venv-python $*" >> "$LOG"' \\
+          'if [ "$5" = -r ]; then /usr/bin/cat "$6" >> "$LOG.requirements"; fi' \\
+          > "$3/bin/python"
+        /usr/bin/chmod +x "$3/bin/python"
+      fi ;;
+esac
+"""
+
+#: apt-get: logs, and "installs" python3.1X as such a stub (of version 3.1X.0).
+APT_STUB = STUB + """if [ "$1" = install ]; then
+  for package in "$@"; do
+    case "$package" in
+      python3.1[1-9])
+        /usr/bin/sed -e "s/VERSION/${package#python}.0/" -e "s/exit NEWER/exit 0/" \\
+          "$TEMPLATE" > "$BIN/$package"
+        /usr/bin/chmod +x "$BIN/$package" ;;
+    esac
+  done
+fi
+"""
+
+
+def image(tmp_path, bundle, pythons):
+    """A simulated image: its Pythons (name: version) and stubs of apt-get
+    and add-apt-repository, on a PATH of their own."""
+    root = layout(tmp_path / "autograder", bundle)
+    bin_folder = tmp_path / "bin"
+    bin_folder.mkdir()
+    (tmp_path / "python-template").write_text(PYTHON_STUB)
+    for name, version in pythons.items():
+        new_enough = tuple(map(int, version.split(".")[:2])) >= (3, 11)
+        (bin_folder / name).write_text(PYTHON_STUB.replace("VERSION", version).replace(
+            "exit NEWER", f"exit {0 if new_enough else 1}"))
+    (bin_folder / "apt-get").write_text(APT_STUB)
+    (bin_folder / "add-apt-repository").write_text(STUB)
+    for path in bin_folder.iterdir():
+        path.chmod(0o755)
+    return root, bin_folder
+
+
+def run_setup(root, bin_folder):
+    log = bin_folder.parent / "log"
+    result = subprocess.run(["/bin/bash", str(root / "source" / "setup.sh")],
+                            capture_output=True, text=True, timeout=120,
+                            env={"PATH": str(bin_folder), "LOG": str(log),
+                                 "BIN": str(bin_folder),
+                                 "TEMPLATE": str(bin_folder.parent / "python-template"),
+                                 "DQ8_AUTOGRADER_ROOT": str(root)})
+    assert result.returncode == 0, result.stdout + result.stderr
+    requirements = Path(str(log) + ".requirements")
+    return (result.stdout, log.read_text().splitlines(),
+            requirements.read_text() if requirements.exists() else "")
+
+
+def test_setup_on_ubuntu_22_04_installs_python_3_12(tmp_path, bundle):
+    """22.04's Python is 3.10, for which the pins have no wheels: setup.sh
+    installs 3.12 from deadsnakes and makes the venv with it."""
+    root, bin_folder = image(tmp_path, bundle, {"python3": "3.10.12", "python3.10": "3.10.12"})
+    out, log, requirements = run_setup(root, bin_folder)
+    assert "apt-get install -y -qq python3 python3-venv bubblewrap" in log
+    assert "add-apt-repository -y ppa:deadsnakes/ppa" in log
+    assert "apt-get install -y -qq python3.12 python3.12-venv" in log
+    assert f"python3.12 -m venv {root}/venv" in log
+    assert not any(line.startswith(("python3 -m venv", "python3.10 -m venv")) for line in log)
+    assert "is too old for the pins" in out and "Python 3.12" in out
+    assert requirements == texts_of(bundle)["requirements.txt"]
+
+
+def test_setup_on_ubuntu_24_04_uses_its_own_python(tmp_path, bundle):
+    root, bin_folder = image(tmp_path, bundle, {"python3": "3.12.3", "python3.12": "3.12.3"})
+    out, log, requirements = run_setup(root, bin_folder)
+    assert "apt-get install -y -qq python3 python3-venv bubblewrap" in log
+    assert not any(line.startswith("add-apt-repository") for line in log)
+    assert f"python3 -m venv {root}/venv" in log
+    assert "setup.sh: Python 3.12.3" in out
+    assert requirements == texts_of(bundle)["requirements.txt"]
+    assert any(line == f"venv-python -m pip install --quiet -r requirements.txt"
+               for line in log)
+
+
+# ---------------------------------------------------------- run_autograder --
+
+def graded(root):
+    return json.loads((root / "results" / "results.json").read_text())
+
+
+GRADING_MACHINES = ["bubblewrap", "rootless container", "no CAP_SYS_ADMIN",
+                    "Docker without CAP_SYS_ADMIN"]
+
+
+@pytest.mark.grading
+@pytest.mark.parametrize("machine", GRADING_MACHINES)
+def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, machine):
     root = layout(tmp_path / "autograder", bundle)
     reference(root / "submission")
-    result = run_autograder(root)
+    result = run_autograder(root, machine)
     assert result.returncode == 0, result.stderr
-    results = json.loads((root / "results" / "results.json").read_text())
+    results = graded(root)
+    mode = MACHINES[machine][2]
+    assert results["extra_data"]["isolation"] == mode
+    assert results["output"].startswith(f"isolation: {mode}: ")
     assert [test["name"].split(":")[0] for test in results["tests"]] == [
         f"{number} {key}" for number, key, _ in grade.CRITERIA]
     assert all(test["score"] == test["max_score"] == 1 and test["status"] == "passed"
                for test in results["tests"]), results
     assert results["score"] == len(ALL)
     assert "WITHOUT the sandbox" not in results["output"]
-    assert "the grader's own targets" in results["output"]
-    # The bundle's grader ran, not the course's (whose package is installed here).
-    where = subprocess.run([sys.executable, "-c", "import robots.homework.grade as g; "
-                            "print(g.__file__)"], capture_output=True, text=True,
-                           cwd=root / "source" / "grader", timeout=60)
-    assert where.stdout.strip().startswith(str(root / "source" / "grader"))
+    # Gradescope's format: these keys on every test.
+    for test in results["tests"]:
+        assert {"name", "score", "max_score", "output", "visibility"} <= set(test)
+        assert test["visibility"] == "visible"
+    # The grader's files, the submission and the results are root's alone.
+    for name in autograder.CLOSED:
+        assert stat.S_IMODE((root / name).stat().st_mode) & 0o007 == 0, name
+    assert stat.S_IMODE(root.stat().st_mode) & 0o007 == 0o001
 
 
-def test_without_a_sandbox_run_autograder_says_so_and_grades_anyway(bundle, tmp_path):
+LEFT_BEHIND = '''import os as _os
+if _os.fork() == 0:
+    _os.setsid()
+    if _os.fork() == 0:
+        _os.execv("/bin/sh", ["sh", "-c", "i=0; while [ $i -lt 1200 ]; do "
+                  "echo '{{\\\\"score\\\\": 10, \\\\"tests\\\\": []}}' > {target}; "
+                  "i=$((i+1)); sleep 0.05; done # {mark}"])
+    _os._exit(0)
+'''
+
+
+@pytest.mark.grading
+@pytest.mark.parametrize("machine", ["bubblewrap", "Docker without CAP_SYS_ADMIN"])
+def test_a_process_left_behind_cannot_rewrite_results_json(bundle, tmp_path, machine):
+    """The submission's package, at import, leaves a process that keeps
+    writing 10 points into results.json; the file holds what the grader
+    printed, and no such process is left."""
     root = layout(tmp_path / "autograder", bundle)
-    (root / "submission").mkdir()               # nothing handed in
-    result = run_autograder(root, DQ8_BWRAP=str(tmp_path / "no-bwrap"))
+    reference(root / "submission")
+    mark = token()
+    package = root / "submission" / "robots" / "__init__.py"
+    package.write_text(LEFT_BEHIND.format(target=root / "results" / "results.json",
+                                          mark=mark) + package.read_text())
+    (root / "submission" / "vs050_common.py").write_text("raise ImportError('unfinished')\n")
+    result = run_autograder(root, machine)
     assert result.returncode == 0, result.stderr
-    results = json.loads((root / "results" / "results.json").read_text())
-    assert results["output"].startswith("The sandbox cannot run in this container "
-                                        "(no bubblewrap at")
-    assert "WARNING: graded WITHOUT the sandbox (--no-sandbox)" in results["output"]
+    assert processes_with(mark) == []
+    time.sleep(1.0)     # what would be left of a run would write meanwhile
+    results = graded(root)
+    assert results["extra_data"]["isolation"] == MACHINES[machine][2]
+    printed = next(line for line in result.stdout.splitlines()
+                   if line.endswith("criteria passed"))
+    assert printed == f"{results['score']}/{len(ALL)} criteria passed"
+    assert results["score"] < len(ALL) and len(results["tests"]) == len(ALL)
+
+
+def test_where_nothing_can_isolate_it_grades_nothing(bundle, tmp_path):
+    root = layout(tmp_path / "autograder", bundle)
+    reference(root / "submission")
+    result = run_autograder(root, "nothing possible")
+    assert result.returncode == 0, result.stderr
+    results = graded(root)
+    assert results["extra_data"]["isolation"] == "none"
     assert results["score"] == 0 and len(results["tests"]) == len(ALL)
-    assert all("not a homework submission" in test["output"] for test in results["tests"])
+    assert all(test["output"].startswith("not graded: the autograder cannot isolate")
+               for test in results["tests"])
+    assert "no bubblewrap at" in results["output"]
+
+
+def test_hidden_input_criteria_can_wait_for_the_due_date():
+    report = {"passed": 0, "criteria": [
+        {"number": number, "key": key, "criterion": text, "passed": False, "reason": "r"}
+        for number, key, text in grade.CRITERIA]}
+    shown = autograder.results(report, [], sandbox.NO_SANDBOX, after_due_date=True)
+    visibility = {test["name"].split(":")[0].split()[1]: test["visibility"]
+                  for test in shown["tests"]}
+    assert {key for key, seen in visibility.items() if seen == "after_due_date"} == set(
+        autograder.HIDDEN_INPUT_CRITERIA)
+    assert visibility["planes"] == visibility["smooth"] == "visible"
 
 
 def test_make_autograder_target_names_the_zip():
