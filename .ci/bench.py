@@ -16,6 +16,10 @@
    frames the page itself got, and a bare page that only redraws a WebGL
    canvas of the same size), the time to draw one, and for each sweep the
    time a switch of the parameter takes to redraw.
+5. The grader: one grading of the reference, and a class of 30 (the
+   reference each) with --jobs 2, in the isolation the machine allows;
+   their wall time and the peak memory of the grader's process tree
+   (``python .ci/bench.py grading`` runs this part alone).
 """
 import re
 import shutil
@@ -265,8 +269,68 @@ def page_weights(html_root):
           f"(limit 4 MB)")
 
 
+def tree_rss(pid):
+    """Resident memory of ``pid`` and all its descendants [bytes]."""
+    children, rss = {}, {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+                children.setdefault(int(fields[1]), []).append(int(entry.name))
+                rss[int(entry.name)] = int(fields[21]) * 4096
+            except (OSError, IndexError, ValueError):
+                pass
+    total, todo = 0, [pid]
+    while todo:
+        current = todo.pop()
+        total += rss.get(current, 0)
+        todo += children.get(current, [])
+    return total
+
+
+def timed_grading(arguments):
+    """Run the grader's command line; (seconds, peak memory of its process tree)."""
+    start, peak = time.monotonic(), 0
+    process = subprocess.Popen([str(BIN / "python"), "-m", "robots.homework.grade",
+                                *arguments], cwd=ROOT, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE, text=True)
+    while process.poll() is None:
+        peak = max(peak, tree_rss(process.pid))
+        time.sleep(0.5)
+    if process.returncode != 0:
+        sys.exit(f"the grader failed: {process.stderr.read()[-2000:]}")
+    return time.monotonic() - start, peak
+
+
+def grading(students=30, jobs=2):
+    """One grading of the reference, then a class of ``students`` with --jobs."""
+    sys.path.insert(0, str(ROOT / "tests" / "homework"))
+    from submission_kit import reference
+
+    from robots.homework import sandbox
+
+    isolation = sandbox.detect()
+    heading(f"grading (isolation: {isolation.mode})")
+    with tempfile.TemporaryDirectory(prefix="dq8-bench-grading-") as scratch:
+        scratch = Path(scratch)
+        reference(scratch / "one")
+        seconds, peak = timed_grading([str(scratch / "one"), "--out", str(scratch / "out1")])
+        print(f"one reference grading: {seconds:.1f} s, process tree at most "
+              f"{peak / 1e6:.0f} MB")
+        for number in range(students):
+            shutil.copytree(scratch / "one", scratch / "class" / f"student{number:02d}")
+        seconds, peak = timed_grading(["--each", str(scratch / "class"), "--jobs", str(jobs),
+                                       "--out", str(scratch / "out")])
+        print(f"a class of {students} (the reference each) with --jobs {jobs}: "
+              f"{seconds:.0f} s, {seconds / students:.1f} s a student, process tree at "
+              f"most {peak / 1e6:.0f} MB")
+
+
 def main():
+    if sys.argv[1:] == ["grading"]:
+        return grading()
     replay_library()
+    grading()
     heading("notebooks")
     for path in sorted((ROOT / "notebooks").rglob("*.ipynb")):
         if ".ipynb_checkpoints" not in path.parts:

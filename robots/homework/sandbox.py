@@ -767,6 +767,10 @@ class Sandbox:
         outcome.stderr, cut_err = read_capped(folder / "stderr", limit)
         outcome.output_cut = cut_out or cut_err
         text, _ = read_capped(record_path, limit)
+        if box is not None:      # the run's private folder is no one's business
+            outcome.stdout, outcome.stderr, text = (
+                part.replace(str(box.submission), SUBMISSION)
+                for part in (outcome.stdout, outcome.stderr, text))
         for line in text.splitlines():
             try:
                 outcome.records.append(json.loads(line))

@@ -112,6 +112,8 @@ Run each part from this folder:
 
 {runs}
 
+{textwrap.fill("You may import " + ", ".join(manifest.IMPORT_NAMES.values()) + " and Python's standard library, nothing else: the grader has no other package.", 76)}
+
 How it is graded
 ----------------
 

@@ -15,6 +15,7 @@ submission that leaves a process behind.
 """
 import json
 import os
+import shutil
 import subprocess
 import sys
 import uuid
@@ -23,20 +24,22 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent.parent
 NO_NAMESPACES = HERE / "no_namespaces.py"
-WITHOUT_CAP_SYS_ADMIN = ["capsh", "--drop=cap_sys_admin", "--", "-c", 'exec "$@"', "capsh"]
+CAPSH = shutil.which("capsh") or "/usr/sbin/capsh"
+UNSHARE = shutil.which("unshare") or "/usr/bin/unshare"
+WITHOUT_CAP_SYS_ADMIN = [CAPSH, "--drop=cap_sys_admin", "--", "-c", 'exec "$@"', "capsh"]
 MISSING_BWRAP = {"DQ8_BWRAP": "/nonexistent/bwrap"}
 
 #: name: (the command's prefix, its environment, the mode the grader must find)
 MACHINES = {
     "bubblewrap": ([], {}, "bubblewrap"),
-    "rootless container": (["unshare", "--user", "--map-root-user"], {},
+    "rootless container": ([UNSHARE, "--user", "--map-root-user"], {},
                            "bubblewrap-rootless"),
     "no CAP_SYS_ADMIN": (WITHOUT_CAP_SYS_ADMIN, {}, "bubblewrap-rootless"),
     "Docker without CAP_SYS_ADMIN": (
         WITHOUT_CAP_SYS_ADMIN + ["/usr/bin/python3", str(NO_NAMESPACES)], {},
         "unprivileged-user"),
     "no bubblewrap": ([], MISSING_BWRAP, "unprivileged-user"),
-    "nothing possible": (["unshare", "--user", "--map-root-user"], MISSING_BWRAP, "none"),
+    "nothing possible": ([UNSHARE, "--user", "--map-root-user"], MISSING_BWRAP, "none"),
 }
 
 
