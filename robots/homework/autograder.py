@@ -23,7 +23,7 @@ as a Gradescope programming assignment's autograder. It holds:
 ``run_autograder`` calls. It isolates each run as the container allows
 (:func:`robots.homework.sandbox.detect`: on Gradescope, Docker without
 ``CAP_SYS_ADMIN``, that is a fresh unprivileged user per run), says which in
-the output and in ``extra_data``, closes the grader's files and the results
+the output and in ``extra_data``, closes all of ``/autograder`` but the venv
 to other users before any run, and writes ``results.json`` only once every
 process of every run is dead. Where no isolation is possible it grades
 nothing: it never runs a submission as root unisolated.
@@ -51,9 +51,10 @@ PACKAGES = manifest.PACKAGES
 #: students only after the due date.
 HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "sphere_row",
                          "sphere", "sphere_targets")
-#: Gradescope's folders that no user but root may read, once grading starts
-#: (the venv stays readable: the runs' Python is there).
-CLOSED = ("source", "submission", "results")
+#: What of /autograder other users may still read once grading starts: the
+#: venv, the runs' Python. All else (the grader in source/, the submission,
+#: results/, submission_metadata.json with the students' names) is root's.
+OPEN = ("venv",)
 
 STUB_INIT = '''"""The DQ8 homework's grader, alone: this bundle has none of the course's
 robot models (a submission brings its own ``robots`` package)."""
@@ -218,12 +219,11 @@ def results(report, header, isolation, after_due_date=False):
 
 
 def close_to_others(root):
-    """The grader's files, the submission and the results readable by root
-    only; ``root`` itself only to pass through (the venv stays readable)."""
+    """Everything in ``root`` but OPEN readable by root only, ``root``
+    itself only to pass through."""
     root.chmod(root.stat().st_mode & ~0o007 | 0o001)
-    for name in CLOSED:
-        path = root / name
-        if path.exists():
+    for path in root.iterdir():
+        if path.name not in OPEN and not path.is_symlink():
             path.chmod(path.stat().st_mode & ~0o007)
 
 

@@ -223,6 +223,7 @@ GRADING_MACHINES = ["bubblewrap", "rootless container", "no CAP_SYS_ADMIN",
 def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, machine):
     root = layout(tmp_path / "autograder", bundle)
     reference(root / "submission")
+    (root / "submission_metadata.json").write_text('{"users": [{"name": "A. Student"}]}')
     result = run_autograder(root, machine)
     assert result.returncode == 0, result.stderr
     results = graded(root)
@@ -239,9 +240,9 @@ def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, m
     for test in results["tests"]:
         assert {"name", "score", "max_score", "output", "visibility"} <= set(test)
         assert test["visibility"] == "visible"
-    # The grader's files, the submission and the results are root's alone.
-    for name in autograder.CLOSED:
-        assert stat.S_IMODE((root / name).stat().st_mode) & 0o007 == 0, name
+    # The grader's files, the submission, the results, the metadata: root's alone.
+    for path in root.iterdir():
+        assert stat.S_IMODE(path.stat().st_mode) & 0o007 == 0, path
     assert stat.S_IMODE(root.stat().st_mode) & 0o007 == 0o001
 
 
