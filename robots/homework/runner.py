@@ -55,6 +55,14 @@ def apply_limits(limits):
     resource.setrlimit(resource.RLIMIT_FSIZE, (limits["file_size"], limits["file_size"]))
     resource.setrlimit(resource.RLIMIT_NPROC, (limits["processes"], limits["processes"]))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    # No set-uid program may raise a privilege again (bwrap sets this too;
+    # as an unprivileged user without bwrap only this does): a root process
+    # started from the run would outlive the kill of the run's uid.
+    import ctypes
+
+    PR_SET_NO_NEW_PRIVS = 38
+    if ctypes.CDLL(None, use_errno=True).prctl(PR_SET_NO_NEW_PRIVS, 1, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_NO_NEW_PRIVS) failed")
     # A write past the file-size limit then fails with EFBIG, which the
     # record names, instead of killing the process without a word.
     signal.signal(signal.SIGXFSZ, signal.SIG_IGN)

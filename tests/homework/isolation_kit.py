@@ -102,6 +102,17 @@ while True:
 '''
 
 
+def privileges(fd):
+    """A submission that tells what it may do: its ids, its groups, and
+    whether a set-uid program could give it more (NoNewPrivs)."""
+    return f'''
+import os
+status = dict(line.split(":", 1) for line in open("/proc/self/status"))
+os.write({fd}, ("%d %d %s %s" % (os.getuid(), os.getgid(), os.getgroups(),
+                                status["NoNewPrivs"].strip())).encode())
+'''
+
+
 def run_one(machine, kind="lingering", time_limit=60, sandboxed=True):
     """One run of the runner on ``machine`` (see isolation_run.py); its report."""
     mark = token()

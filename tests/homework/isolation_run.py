@@ -2,7 +2,7 @@
 behind (or hangs), with a pipe the runner inherits (``pass_fds``) and a
 ``talk`` that reads it: what the test of each simulated machine looks at.
 
-``DQ8_TEST_MARK=MARK python isolation_run.py lingering|hanging TIME_LIMIT
+``DQ8_TEST_MARK=MARK python isolation_run.py lingering|hanging|privileges TIME_LIMIT
 SANDBOXED``: prints one JSON line (the mark is not in this process's own
 command line, so that only the submission's processes carry it).
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from isolation_kit import hanging, lingering, processes_with  # noqa: E402
+from isolation_kit import hanging, lingering, privileges, processes_with  # noqa: E402
 
 from robots.homework import grade, sandbox  # noqa: E402
 
@@ -35,7 +35,8 @@ submission = work / "submission"
 for path in (submission, submission / "robots"):
     path.chmod(0o755)
 ours, theirs = os.pipe()
-code = lingering(theirs, target, mark) if kind == "lingering" else hanging(theirs)
+code = {"lingering": lambda: lingering(theirs, target, mark),
+        "hanging": lambda: hanging(theirs), "privileges": lambda: privileges(theirs)}[kind]()
 (submission / "robots" / "__init__.py").write_text(code)
 
 box = sandbox.Sandbox(enabled=sandboxed)

@@ -229,3 +229,13 @@ def test_where_nothing_can_isolate_a_run_nothing_runs():
     assert report["start_error"].startswith("the grader cannot isolate the submission here")
     assert report["heard"] == [] and report["records"] == []
     assert report["alive_later"] == [] and report["target"] == "graded\n"
+
+
+@pytest.mark.parametrize("machine", ["bubblewrap", "Docker without CAP_SYS_ADMIN"])
+def test_a_run_has_no_groups_and_no_way_back_to_root(machine):
+    """A fresh uid and gid, no supplementary group, and no set-uid program
+    can raise it again (so nothing of the run escapes the kill by uid)."""
+    report = run_one(machine, kind="privileges")
+    uid = report["uid"]
+    assert uid >= sandbox.UID_BASE
+    assert report["heard"] == [f"{uid} {uid} [] 1"]
