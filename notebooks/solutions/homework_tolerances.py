@@ -1,55 +1,33 @@
-"""Every number the homework is graded with, each with its reason.
+"""Every number the homework is graded with.
 
 The grader (``python -m robots.homework.grade``) judges with these numbers
 and no others; the homework's statement (the lesson's section 9, the
-starter's README) quotes them, the solutions page prints its checks against
-them and ``tests/homework`` asserts with them. Nothing else defines one.
-The starter carries this file unchanged: read it, do not edit it.
-
-What the grader guarantees. If your code is correct and your parameters
-(``DEFAULTS``) lie within the ranges below, every criterion passes, on the
-homework's targets and on the four targets of its own that the grader draws
-for each part (from the boxes below). The reference solution is tested at
-the corners of these ranges. Outside them a correct solution may still
-pass; the grader then says that your parameters are outside the ranges.
-
-The one measure of smoothness, :func:`largest_velocity_step`, is here too,
-beside its limit.
+starter's README) quotes them, and ``tests/homework`` asserts with them.
+Nothing else defines one. The starter carries this file: read it, do not
+edit it. How a motion is measured (the smoothness measure among others) is
+in ``robots/homework/rubric.py``; why each number is what it is, with the
+runs that show it, is on the course's instructors' page.
 """
-import numpy as np
 
 #: The homework's sampling time tau [s]: the numbers below depend on it,
 #: and the solution scripts take it from here (vs050_common.TAU).
 TAU = 0.01
 
+# BEGIN REFERENCE ONLY: not in the starter (the choice is the student's)
 # ----------------------------------------------------- the parameter ranges --
-# Within these ranges every correct solution passes: tests/homework grades the
-# reference at their corners, on the homework's targets and on the grader's.
-# Why they end where they do (the solutions page's "why these gains" table
-# shows each of these runs):
-# - gain eta: above 4 /s the corner that u takes when the entry sphere's VFI
-#   starts to bind grows with the tip's speed (0.824 rad/s in one step at
-#   eta = 5 with lambda^2 = 0.005, against 0.336 for the chosen parameters;
-#   1.790 at eta = 10); at 2 /s the tip, slowed by the damping while the shaft
-#   pivots, ends a segment of part 2 1.2 mm short.
-# - damping lambda^2 (the value given to set_damping): at 0.02 with eta = 3
-#   the tip ends a segment of part 2 1.2 mm short; the lambda^2 = 1 that suits
-#   the lesson's robot with 1 m links keeps 5 % of the rate along the slowest
-#   direction of the VS050's tip, and the tip ends segments millimetres short.
-#   At 0.001 the joints swing harder while the shaft pivots (peak 1.35 rad/s,
-#   a corner of 0.778 rad/s).
-# - VFI gain eta_d: at 1 /s the tip is still 0.994 mm short of a face when a
-#   segment ends. Above 10 /s the tip runs along the faces faster, and its
-#   crossings on the grader's targets grow towards CONSTRAINT_TOLERANCE; at
-#   eta_d = 1/tau = 100 the tip is stopped at a face in a single step and u
-#   jumps by 1.109 rad/s.
+# Parameters with which the reference passes every criterion with a margin:
+# tests/homework grades it at the corners of these ranges, on the homework's
+# targets and on the grader's. They are no part of the statement: the grader
+# judges the motion, not the gains, and students choose their own. Why they
+# end where they do, with the runs that show it: the instructors' page.
 
-#: Range of the gain eta [1/s] within which a correct solution passes.
+#: Range of the gain eta [1/s] the reference is tested over.
 GAIN_RANGE = (3.0, 4.0)
 #: Range of the damping lambda^2, the value given to set_damping.
 DAMPING_RANGE = (0.005, 0.01)
 #: Range of the VFI gain eta_d [1/s].
 VFI_GAIN_RANGE = (2.0, 10.0)
+# END REFERENCE ONLY
 
 # -------------------------------------------------- the grader's own targets --
 # The grader also runs each part's simulate(targets=...) on four targets it
@@ -63,7 +41,12 @@ PLANE_TARGET_HALF_SIDE = 0.15
 #: straight below p2, which brings the shaft into the sphere; the other three
 #: are drawn from this box below the incision, in the plane y = 0 of the
 #: homework's own targets [m]: (x min, x max), (z min, z max). They lie at
-#: most 0.194 m from p2, so the 0.2 m shaft can reach them through it.
+#: most 0.194 m from p2, so the 0.2 m shaft can reach them through it. Why
+#: y = 0: there the shaft pivots about the incision. A target off that
+#: plane moves the line round p2 along the border, a motion the
+#: first-order VFI does not see, and a VFI on d_safe itself may then cross
+#: the border by more than CONSTRAINT_TOLERANCE; a margin on d_safe removes
+#: that (the solutions page shows it).
 SPHERE_TARGET_X = (0.41, 0.49)
 SPHERE_TARGET_Z = (0.01, 0.05)
 
@@ -92,82 +75,53 @@ GEOMETRY_TOLERANCE = 1e-6
 #: Both sides come from the same closed-form Jacobians (about 1e-15 apart).
 ROW_TOLERANCE = 1e-6
 
-#: Joint speed these tasks stay below [rad/s] (the chosen gains command at
-#: most 0.80 rad/s in the cube and 0.82 rad/s in the sphere task).
+#: Joint speed these tasks are expected to stay near [rad/s], and the
+#: largest distance from the axis of a moving joint (2, 3, 5) to the tip
+#: [m] (0.27 to 0.57 m on these paths): the scale of STEP_REMAINDER.
 JOINT_SPEED = 1.0
-#: Lever [m]: the largest distance from the axis of a moving joint (2, 3, 5)
-#: to the tip (0.27 to 0.57 m on these paths).
 LEVER = 0.6
 
-#: One step's second-order remainder [m], the estimate behind
-#: CONSTRAINT_TOLERANCE. A VFI row bounds the *predicted* change of a
-#: distance, tau J_d u, but the robot then moves a finite step, q + tau u,
-#: along which the forward kinematics is curved. The distance actually
-#: reached differs from the prediction by about 1/2 tau^2 |u|^2 L: a point at
-#: lever L from a joint turning at |u| has a centripetal acceleration
-#: |u|^2 L. With |u| = JOINT_SPEED and L = LEVER that is 30 micrometres
-#: (tests/homework/test_homework_solutions.py checks that every step of the
-#: reference's runs stays below it; the largest is about 5 micrometres).
+#: One step's second-order remainder [m], at that scale. A VFI row bounds
+#: the *predicted* change of a distance, tau J_d u, but the robot then moves
+#: a finite step, q + tau u, along which the forward kinematics is curved.
+#: The distance actually reached differs from the prediction by about
+#: 1/2 tau^2 |u|^2 L: a point at lever L from a joint turning at |u| has a
+#: centripetal acceleration |u|^2 L. With |u| = JOINT_SPEED and L = LEVER
+#: that is 30 micrometres.
 STEP_REMAINDER = 0.5 * TAU ** 2 * JOINT_SPEED ** 2 * LEVER
 
 #: How far a constraint may be crossed [m]: below zero for the tip's signed
 #: distance to a face of the cube, above the 5 mm radius for the shaft's line
-#: (once it is inside).
-#:
-#: Why 0.3 mm. Each step may end up to one STEP_REMAINDER beyond what its
-#: row allowed. The VFI takes a crossing back, but only a fraction
-#: tau eta_d of it per step (the row is rebuilt on the distance measured at
-#: each step), so while the tip slides along a face for many steps, each
-#: step a little further out, the remainders pile up until the pull-back
-#: balances them, at about the remainder divided by tau eta_d. On the
-#: homework's targets the reference crosses nothing; on targets of the
-#: grader's box it crosses a face by tens of micrometres (the solutions page
-#: shows 40 micrometres at the chosen parameters, a remainder of 3 per step
-#: against tau eta_d = 0.05), up to about 0.13 mm at eta_d = 10, and
-#: tests/homework/test_statement.py keeps it under half of this tolerance at
-#: every corner of the ranges. 0.3 mm is still far below a real violation:
-#: without the VFI the tip leaves the cube by 125 mm.
+#: (once it is inside). Not zero, because a VFI holds only in continuous
+#: time: sampled every tau, each step may end up to about one
+#: STEP_REMAINDER beyond what its row allowed, and while the tip slides
+#: along a border for many steps the remainders can pile up (the VFI takes
+#: back only tau eta_d of a crossing per step). 0.3 mm is ten such
+#: remainders, and far below a real violation: without the VFI the tip
+#: leaves the cube by 125 mm.
 CONSTRAINT_TOLERANCE = 3e-4
 
 #: How far from its expected end point the tip may be when a segment ends [m]
 #: (what "reached" means): the target itself, or the cube's point nearest to
-#: it when it lies outside. Why not zero: the task error and the approach to
-#: a face both decay exponentially and never reach zero in finite time, and
-#: the damping slows the slowest direction further. 1 mm, the "few mm at
-#: most" of the homework's specification made strict: the chosen parameters
-#: end within 0.03 mm, and tests/homework/test_statement.py keeps the
-#: reference under half of it at every corner of the ranges.
-END_POINT_TOLERANCE = 1e-3
+#: it when it lies outside. Not zero, because the task error and the
+#: approach to a face both decay exponentially and never reach zero in
+#: finite time. Half a millimetre: a tenth of the entry sphere's radius.
+END_POINT_TOLERANCE = 5e-4
 
-#: Smoothness: the largest change of one joint velocity in one step of
-#: tau = 0.01 s, the steps where a new target takes over left out
-#: (largest_velocity_step below, the measure of the solutions page's "why
-#: these gains" table) [rad/s]; 1.5 rad/s per step is an acceleration of
-#: 150 rad/s^2. Not physics but a rubric, between what smooth and what jerky
-#: parameters give: within the stated ranges the reference stays under
-#: 80 % of it (tests/homework/test_statement.py), while a gain of 10, which
-#: sweeps the shaft across the sphere, jumps by 1.790 rad/s. A fast but
-#: steady motion is not penalized: the peak joint speed is reported, not
-#: judged. Judged on the homework's targets.
-MAX_VELOCITY_STEP = 1.5
+#: Smoothness, part 1 (the cube) [rad/s]: the largest change of one joint
+#: velocity in one step of tau, the steps where a new target takes over
+#: left out (robots/homework/rubric.py, largest_velocity_step). Judged on
+#: the homework's targets. In the cube every face is approached while the
+#: VFI slows the tip down, so a smooth motion changes u little per step;
+#: a tip stopped at a face in a few steps does not.
+MAX_VELOCITY_STEP_CUBE = 0.3
+#: Smoothness, part 2 (the entry sphere) [rad/s], the same measure. Larger
+#: than in the cube: when the tip sweeps sideways, the shaft's line crosses
+#: p2 and meets the border on the other side while the tip still moves, and
+#: the sphere's row then starts to bind, a switch that puts a corner in u
+#: whatever the parameters; only its size depends on them.
+MAX_VELOCITY_STEP_SPHERE = 1.2
 
 #: Each curve a figure must show has at least this many points: one per
 #: sample of the four 4 s segments (1601 samples; a curve of u has 1600).
 FIGURE_POINTS = 1600
-
-
-def largest_velocity_step(u, segment_ends):
-    """Largest change of a joint velocity from one step to the next [rad/s].
-
-    :param u: (N, n) joint velocities, ``u[k]`` applied from sample k to k + 1.
-    :param segment_ends: the sample index at which each segment ends.
-
-    The steps where a new target takes over are left out: there the
-    set-point jumps, and so does the control signal, whatever the gains.
-    Everywhere else a smooth controller changes u little per step; a
-    chattering one, or one slammed against a constraint, changes it a lot.
-    """
-    steps = np.abs(np.diff(u, axis=0)).max(axis=1)
-    # steps[k] is u[k+1] - u[k]; u[end] is the first command of a new target.
-    switches = np.asarray(segment_ends)[:-1] - 1
-    return float(np.delete(steps, switches).max())

@@ -27,7 +27,7 @@ from dqrobotics.solvers import DQ_QuadprogSolver
 
 # The sampling time of both tasks, TAU [s], is defined with the tolerances
 # that depend on it.
-from homework_tolerances import TAU, largest_velocity_step
+from homework_tolerances import TAU
 
 #: Simulated time spent on each target [s].
 SEGMENT_DURATION = 4.0
@@ -42,13 +42,15 @@ class ControlParameters:
     vfi_gain: float  #: eta_d, VFI gain [1/s]
 
 
-# BEGIN SOLUTION: choose the three parameters for a smooth motion, within the ranges of homework_tolerances.py
-# STARTER: #: The parameters of both tasks: choose them for a smooth motion. With
-# STARTER: #: each within its range in homework_tolerances.py (GAIN_RANGE,
-# STARTER: #: DAMPING_RANGE, VFI_GAIN_RANGE), a correct solution passes the grader.
+# BEGIN SOLUTION: choose the three parameters yourself so that the motion meets every criterion, and say why from what you measured
+# STARTER: #: The parameters of both tasks. Choose them yourself so that the
+# STARTER: #: motion meets every criterion of the homework (the starter's README),
+# STARTER: #: and say here why, from what you measured: your choice against a few
+# STARTER: #: others. These placeholders only let the code run.
 # STARTER: DEFAULTS = ControlParameters(gain=1.0, damping=1.0, vfi_gain=1.0)
 #: The chosen parameters: one set serves both tasks (each script's docstring
-#: explains the choice for its task).
+#: explains the choice for its task, the solutions page's "why these gains"
+#: measures it against the alternatives).
 DEFAULTS = ControlParameters(gain=4.0, damping=0.01, vfi_gain=5.0)
 # END SOLUTION
 
@@ -86,13 +88,6 @@ class Simulation:
     def peak_joint_speed(self):
         """Largest joint speed commanded during the run [rad/s]."""
         return float(np.abs(self.u).max())
-
-    @property
-    def largest_velocity_step(self):
-        """Largest change of a joint velocity from one step to the next
-        [rad/s], target switches left out (the one definition, used by the
-        grader too: ``homework_tolerances.largest_velocity_step``)."""
-        return largest_velocity_step(self.u, self.segment_ends)
 
 
 def position(p):

@@ -66,8 +66,8 @@ joint speed, crossing of the border).
   safe-zone row paces the line's way out to the border, D_dot <= eta_d
   (D_safe - D), and then holds it there. That switch of the QP's
   active set puts a corner in u whose size grows with the tip's speed, that
-  is with eta: measured 0.34 rad/s in one step at eta = 4, 0.58 at eta = 5,
-  1.8 at eta = 10. Below 4 the damping, acting on a robot that must pivot
+  is with eta: measured 0.336 rad/s in one step at eta = 4 and 1.790 at
+  eta = 10 (the solutions page's "why these gains" table). Below 4 the damping, acting on a robot that must pivot
   about the incision, slows the task so much that at eta = 2 the tip is still
   1.2 mm short of a target when the segment ends. With eta = 4 every target is
   reached to within 0.03 mm and the peak joint speed is 0.82 rad/s.
@@ -78,8 +78,8 @@ joint speed, crossing of the border).
 - VFI gain eta_d = 5 /s. With tau eta_d = 0.05 a step may close only 5 % of
   the remaining margin to the border, so the line does not overshoot it
   (measured: at most a few nanometres over 5 mm). Larger gains let the line
-  run into the border and the linearization then overshoots: by 0.9
-  micrometres at eta_d = 20 and 2.3 micrometres at eta_d = 100.
+  run into the border and the linearization then overshoots: by 2.26
+  micrometres at eta_d = 100 (the same table).
 """
 from dataclasses import dataclass
 

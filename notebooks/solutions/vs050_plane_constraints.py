@@ -163,8 +163,9 @@ def simulate(parameters=DEFAULTS, targets=TARGETS):
     :param parameters: a ``ControlParameters`` (the grader passes yours,
         ``DEFAULTS``).
     :param targets: the tip's targets in order, pure quaternions [m]. The
-        grader also passes four targets of its own, within 0.2 m of the
-        cube's centre in each coordinate: the same code must serve them.
+        grader also passes four targets of its own, within
+        PLANE_TARGET_HALF_SIDE (homework_tolerances.py) of the cube's centre
+        in each coordinate: the same code must serve them.
     """
     robot = VS050RobotDH.kinematics()
     named_planes = cube_planes()

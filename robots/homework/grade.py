@@ -45,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from . import geometry as hw
-from . import manifest, sandbox, submissions
+from . import manifest, rubric, sandbox, submissions
 
 #: Wall-clock limit of each of the three runs [s]; the reference needs a few.
 DEFAULT_TIME_LIMIT = 120.0
@@ -654,24 +654,28 @@ def check_figures(part_runs):
 
 
 def check_smooth(part_runs):
+    """Judged on the homework's targets by rubric.judge_smooth, with each
+    part's own limit (homework_tolerances says why they differ)."""
     parts, problems = [], []
-    limit = tolerances.MAX_VELOCITY_STEP
+    limits = {"plane": tolerances.MAX_VELOCITY_STEP_CUBE,
+              "sphere": tolerances.MAX_VELOCITY_STEP_SPHERE}
     for part_run in part_runs:
-        label = manifest.PARTS[part_run.kind].label
+        label, limit = manifest.PARTS[part_run.kind].label, limits[part_run.kind]
         q, why = trajectory(part_run, "simulate", "the homework's targets")
         if why:
             problems.append(f"{label}: {why}")
             continue
-        u = np.diff(q, axis=0) / hw.TAU     # the joint velocities actually applied
-        step = tolerances.largest_velocity_step(u, hw.SEGMENT_ENDS)
-        parts.append(f"{label}: largest step of u {step:.3f} rad/s "
-                     f"(peak |u| {np.abs(u).max():.2f} rad/s)")
-        if step > limit:
-            problems.append(f"{label}: a joint velocity jumps by {step:.3f} rad/s in "
-                            f"one step, away from the target switches")
+        smooth, step, at, peak = rubric.judge_smooth(q, hw.TAU, hw.SEGMENT_ENDS, limit)
+        measured = (f"largest step of u {step:.3f} rad/s at t = {at:.2f} s (allowed "
+                    f"{limit:g} rad/s; peak |u| {peak:.2f} rad/s)")
+        if smooth:
+            parts.append(f"{label}: {measured}")
+        else:
+            problems.append(f"{label}: a joint velocity jumps in one step, away from "
+                            f"the target switches: {measured}")
     if problems:
-        return False, "; ".join(problems) + f" (allowed {limit:g} rad/s)"
-    return True, "; ".join(parts) + f" (allowed {limit:g} rad/s)"
+        return False, "; ".join(problems)
+    return True, "; ".join(parts)
 
 
 def parameter_note(part_runs):

@@ -14,7 +14,9 @@ The reference files mark the student's work with comment pairs::
 In the starter a marked region inside a function becomes
 ``raise NotImplementedError("<function>: <what to write>")``; a region at
 module level is dropped. ``# STARTER: code`` lines inside a region give the
-starter's code instead (as comments, they do nothing in the reference). A
+starter's code instead (as comments, they do nothing in the reference).
+``# BEGIN REFERENCE ONLY`` ... ``# END REFERENCE ONLY`` regions are dropped
+from every file, also from those handed out otherwise unchanged. A
 module docstring that explains the solution is cut after its "The task."
 paragraph, and every docstring gets a "What you write" list of the stubs.
 
@@ -50,63 +52,96 @@ __all__ = ["VS050RobotDH"]
 KEPT = ("The task.", "What the grader calls")
 
 
+def pinned(name):
+    """``name==version`` as requirements.txt pins it (the course's tested
+    release), or just ``name`` if it is not pinned there."""
+    requirements = manifest.ROOT / "requirements.txt"
+    if requirements.is_file():
+        for line in requirements.read_text().splitlines():
+            if line.split("==")[0].strip().lower() == name:
+                return line.split("#")[0].strip()
+    return name
+
+
+def criteria_lines(t):
+    """One line per criterion of the grader (grade.CRITERIA, in its order),
+    with the numbers it judges by."""
+    return [
+        f"the model: fkm(q) within {t.GEOMETRY_TOLERANCE:g} m of the DH table with the "
+        f"20 cm shaft, at random configurations (write pi as numpy's pi);",
+        f"the planes: six faces of the cube with inward unit normals, to "
+        f"{t.GEOMETRY_TOLERANCE:g} m;",
+        f"the cube's rows: plane_constraint, called with a robot, a cube and a VFI "
+        f"gain of the grader's, at configurations of its own, gives one VFI row per "
+        f"plane, in any order and each scaled by any positive factor, to "
+        f"{t.ROW_TOLERANCE:g} per entry of a row scaled to unit length;",
+        f"the cube: the tip's signed distance to each face never below "
+        f"-{1e3 * t.CONSTRAINT_TOLERANCE:g} mm;",
+        f"reached, part 1: every segment ends with the tip within "
+        f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target, or of the cube's point "
+        f"nearest to it when the target lies outside the cube;",
+        f"the sphere's row: sphere_constraint, called the same way with a sphere of "
+        f"the grader's, gives the line-to-point VFI row on the squared distance, to "
+        f"the same {t.ROW_TOLERANCE:g};",
+        f"the sphere: the shaft's line must come within the 5 mm sphere (find out "
+        f"whether it starts inside; if not, it must first enter); once inside, it "
+        f"never passes more than "
+        f"{1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond the 5 mm radius, and its point "
+        f"nearest p2 lies on the 20 cm shaft;",
+        f"reached, part 2: every segment ends with the tip within "
+        f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target;",
+        f"the figures: each curve with one point per sample (at least "
+        f"{t.FIGURE_POINTS} points);",
+        f"smooth: on the homework's own targets, no joint velocity changes by more "
+        f"than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (part 1) or "
+        f"{t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (part 2) from one step to the next "
+        f"(the steps where a new target takes over left out).",
+    ]
+
+
 def readme():
-    """The starter's README: the files, how to run them, and every number the
-    grader judges with, taken from homework_tolerances.py."""
+    """The starter's README: the files, how to install and run them, and
+    every number the grader judges with, taken from homework_tolerances.py."""
     t = manifest.load_tolerances()
     files = "\n".join(f"  {file.path:<34}{file.what}" for file in manifest.FILES)
     runs = "\n".join(f"  python {part.script} --figures figures"
                       for part in manifest.PARTS.values())
-    criteria = [
-        f"the model: fkm(q) within {t.GEOMETRY_TOLERANCE:g} m of the DH table with the "
-        f"20 cm shaft, at random configurations (write pi as numpy's pi);",
-        f"q(0): simulate().q[0] within {t.Q0_TOLERANCE:g} rad of the homework's, per joint;",
-        f"the planes: six faces of the cube with inward unit normals, to "
-        f"{t.GEOMETRY_TOLERANCE:g} m;",
-        f"the constraint rows: the grader calls plane_constraint and sphere_constraint "
-        f"with a robot, a cube or a sphere and a VFI gain of its own, at configurations "
-        f"of its own; the rows must be the VFI rows, in any order and each scaled by any "
-        f"positive factor, to {t.ROW_TOLERANCE:g} per entry of a row scaled to unit "
-        f"length;",
-        f"the cube: the tip's signed distance to each face never below "
-        f"-{1e3 * t.CONSTRAINT_TOLERANCE:g} mm;",
-        f"the sphere: once inside, the shaft's line never more than "
-        f"{1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond the 5 mm radius, and its point "
-        f"nearest p2 on the 20 cm shaft;",
-        f"reached: every segment ends with the tip within "
-        f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target (of the cube's nearest "
-        f"point, for a target outside the cube);",
-        f"the figures: each curve with one point per sample (at least "
-        f"{t.FIGURE_POINTS} points);",
-        f"smooth: on the homework's targets, no joint velocity changes by more than "
-        f"{t.MAX_VELOCITY_STEP:g} rad/s from one step to the next (the steps where a "
-        f"new target takes over left out).",
-    ]
-    criteria = "\n".join(textwrap.fill(f"- {text}", 76, subsequent_indent="  ")
-                          for text in criteria)
+    criteria = criteria_lines(t)
+    listed = "\n".join(textwrap.fill(f"- {text}", 76, subsequent_indent="  ")
+                        for text in criteria)
     hidden = textwrap.fill(
-        f"The grader also calls simulate(targets=...) of each part with four targets "
-        f"of its own, drawn afresh each time: for part 1 anywhere within "
-        f"{t.PLANE_TARGET_HALF_SIDE:g} m of the cube's centre in each coordinate; for "
-        f"part 2 the homework's first target, then three in the plane y = 0 with x "
-        f"from {t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m and z from "
-        f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m.", 76)
-    ranges = textwrap.fill(
-        f"With the gain eta from {t.GAIN_RANGE[0]:g} to {t.GAIN_RANGE[1]:g} /s, the "
-        f"damping lambda^2 (the value given to set_damping) from "
-        f"{t.DAMPING_RANGE[0]:g} to {t.DAMPING_RANGE[1]:g} and the VFI gain eta_d "
-        f"from {t.VFI_GAIN_RANGE[0]:g} to {t.VFI_GAIN_RANGE[1]:g} /s, a correct "
-        f"solution passes every criterion.", 76)
+        f"Every criterion on a motion is judged on the homework's targets and, but "
+        f"for smooth, also on four targets of the grader's own, drawn afresh for "
+        f"each grading: simulate(targets=...) of each part must use what it is "
+        f"given. For part 1 they lie anywhere within {t.PLANE_TARGET_HALF_SIDE:g} m "
+        f"of the cube's centre in each coordinate; for part 2 the first is the "
+        f"homework's first, then three in the plane y = 0 with x from "
+        f"{t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m and z from "
+        f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m. Every motion must "
+        f"start at the homework's q(0), to {t.Q0_TOLERANCE:g} rad per joint.", 76)
+    install = " ".join(pinned(name) for name in ("dqrobotics", "quadprog", "numpy",
+                                                  "matplotlib"))
     return f"""DQ8 homework: starter files
 ===========================
 
 The task is stated at the end of the lesson "Optimization-based robot
 control" and in the docstring of each file. Fill in every place that raises
-NotImplementedError (each says what to write), and choose the parameters in
-vs050_common.py (DEFAULTS). Keep the names and signatures: the grader calls
-them (each part's docstring says which, and how).
+NotImplementedError (each says what to write). Keep the names and
+signatures: the grader calls them (each part's docstring says which, and
+how).
+
+Choose the three parameters in vs050_common.py (DEFAULTS) yourself, and
+justify them in the comment above DEFAULTS from what you measured: run your
+choice and a few others, and compare what the criteria below measure.
 
 {files}
+
+Install (Python 3.10 or newer; the course is tested on 3.11). dqrobotics
+for Python 3.11 and later exists only as pre-releases, so pip needs --pre:
+
+  python3 -m venv .venv
+  . .venv/bin/activate
+  pip install --pre {install}
 
 Run each part from this folder:
 
@@ -116,14 +151,12 @@ How it is graded
 ----------------
 
 The grader runs your files in a sandbox (only your folder and Python: no
-network, no course files) and judges ten criteria with these numbers, all
-from homework_tolerances.py, where each has its reason:
+network, no course files) and judges {len(criteria)} criteria with these numbers,
+all from homework_tolerances.py:
 
-{criteria}
+{listed}
 
 {hidden}
-
-{ranges}
 
 Hand in this whole folder (zipped), with the same file names.
 """
@@ -135,8 +168,22 @@ STARTER_LINE = re.compile(r"^[ \t]*# STARTER: ?(?P<code>.*)$")
 DEFINITION = re.compile(r"^(?P<indent>[ \t]*)(?:async\s+)?(?:def|class)\s+(?P<name>\w+)")
 
 
+REFERENCE_BEGIN = re.compile(r"^[ \t]*# BEGIN REFERENCE ONLY\b")
+REFERENCE_END = re.compile(r"^[ \t]*# END REFERENCE ONLY\s*$")
+
+
 class StarterError(ValueError):
     """The starter cannot be generated: malformed markers, or missing reference files."""
+
+
+def assigned_name(lines):
+    """The name a module-level stub assigns (``DEFAULTS`` of ``DEFAULTS =
+    ...``): its first line of code, comments skipped."""
+    for line in lines:
+        code = line.strip()
+        if code and not code.startswith("#"):
+            return code.split("=")[0].strip()
+    raise StarterError(f"a module-level STARTER region assigns nothing: {lines!r}")
 
 
 def enclosing_name(lines, index, indent):
@@ -190,10 +237,35 @@ def strip_solution(text, source="file"):
             message = f"{name}: {task} (not written yet)"
             replacement = [f"{indent}raise NotImplementedError({message!r})\n"]
         if replacement:  # a region dropped from the module is no work to list
-            code = replacement[0].strip().split("=")[0].strip()
-            stubs.append((name or code, task))
+            stubs.append((name or assigned_name(replacement), task))
         out.extend(replacement)
     return "".join(out), stubs
+
+
+def strip_reference(text, source="file"):
+    """``text`` without its ``# BEGIN REFERENCE ONLY`` ... ``# END REFERENCE
+    ONLY`` regions, lines that the grader and instructors read but students
+    are not handed (the reference's parameter ranges in
+    homework_tolerances.py). Applies to every file of the starter, also to
+    those handed out otherwise unchanged.
+
+    :raises StarterError: unbalanced or nested markers.
+    """
+    out, inside = [], None
+    for number, line in enumerate(text.splitlines(keepends=True), start=1):
+        if REFERENCE_BEGIN.match(line):
+            if inside:
+                raise StarterError(f"{source}:{number}: nested BEGIN REFERENCE ONLY")
+            inside = number
+        elif REFERENCE_END.match(line):
+            if not inside:
+                raise StarterError(f"{source}:{number}: END REFERENCE ONLY without BEGIN")
+            inside = None
+        elif not inside:
+            out.append(line)
+    if inside:
+        raise StarterError(f"{source}:{inside}: BEGIN REFERENCE ONLY without END")
+    return "".join(out)
 
 
 def task_docstring(docstring, stubs):
@@ -251,8 +323,11 @@ def write_submission(folder, strip=True):
             text = PACKAGE_INIT
         else:
             text = file.reference.read_text()
+            source = file.reference.relative_to(manifest.ROOT).as_posix()
+            if strip:
+                text = strip_reference(text, source)
             if strip and file.student_writes:
-                text = starter_text(text, file.reference.relative_to(manifest.ROOT).as_posix())
+                text = starter_text(text, source)
         (folder / file.path).write_text(text)
     if strip:
         (folder / "README.txt").write_text(readme())

@@ -1,9 +1,14 @@
-"""Only stated thresholds: every number the grader judges with comes from
-homework_tolerances.py and is stated where students read the homework (the
-lesson's s9-01, the starter's README) and where instructors read about the
-grader (book/instructors.md); and the reference solution meets every one
-with a margin at the corners of the stated parameter ranges, on the
-homework's targets and on targets drawn as the grader draws them.
+"""Only stated thresholds, and a rubric that separates right from wrong.
+
+Every number the grader judges with comes from homework_tolerances.py and is
+stated where students read the homework (the lesson's s9-01, the starter's
+README) and where instructors read about the grader (book/instructors.md).
+The reference's parameter ranges are not stated to students, and the
+starter holds none of the reference's parameter values. The reference
+meets every threshold with a margin at the corners of its ranges, on the
+homework's targets and on targets drawn as the grader draws them; and the
+runs the solutions page calls wrong fail their criterion with a margin
+too, so that no reason sits on a threshold's edge.
 """
 import re
 import sys
@@ -14,7 +19,7 @@ import nbformat
 import numpy as np
 import pytest
 
-from robots.homework import grade, starter
+from robots.homework import grade, rubric, starter
 from robots.homework import geometry as hw
 from robots.homework.grade import tolerances as t
 
@@ -31,17 +36,20 @@ STATED = {
     "Q0_TOLERANCE": [f"within {t.Q0_TOLERANCE:g} rad per joint"],
     "ROW_TOLERANCE": [f"compared to {power(t.ROW_TOLERANCE)} per entry"],
     "CONSTRAINT_TOLERANCE": [f"never\n  below $-{1e3 * t.CONSTRAINT_TOLERANCE:g}$ mm",
-                             f"never more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond"],
+                             f"never pass more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond"],
     "END_POINT_TOLERANCE": [f"within {1e3 * t.END_POINT_TOLERANCE:g} mm of its target"],
-    "MAX_VELOCITY_STEP": [f"by more than {t.MAX_VELOCITY_STEP:g} rad/s"],
+    "MAX_VELOCITY_STEP_CUBE": [f"by more than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (cube)"],
+    "MAX_VELOCITY_STEP_SPHERE": [f"or {t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (sphere)"],
     "FIGURE_POINTS": [f"at least {t.FIGURE_POINTS}"],
     "PLANE_TARGET_HALF_SIDE": [f"within {t.PLANE_TARGET_HALF_SIDE:g} m of"],
     "SPHERE_TARGET_X": [f"$x$ from {t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m"],
     "SPHERE_TARGET_Z": [f"$z$ from {t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m"],
-    "GAIN_RANGE": [f"$\\eta$ from {t.GAIN_RANGE[0]:g} to {t.GAIN_RANGE[1]:g}"],
-    "DAMPING_RANGE": [f"from {t.DAMPING_RANGE[0]:g} to {t.DAMPING_RANGE[1]:g}"],
-    "VFI_GAIN_RANGE": [f"$\\eta_d$ from {t.VFI_GAIN_RANGE[0]:g} to {t.VFI_GAIN_RANGE[1]:g}"],
 }
+
+
+#: The reference's parameter ranges: for instructors and tests, never stated
+#: to students (the choice is theirs).
+REFERENCE_ONLY = {"GAIN_RANGE", "DAMPING_RANGE", "VFI_GAIN_RANGE"}
 
 
 def used_by_the_grader():
@@ -61,7 +69,7 @@ def unwrapped(text):
 
 
 def test_every_number_the_grader_judges_with_is_stated_in_the_lesson():
-    assert used_by_the_grader() == set(STATED), (
+    assert used_by_the_grader() - REFERENCE_ONLY == set(STATED), (
         "a number the grader uses is not listed in STATED (state it in s9-01 and here)")
     text = unwrapped(statement())
     for name, phrases in STATED.items():
@@ -69,28 +77,117 @@ def test_every_number_the_grader_judges_with_is_stated_in_the_lesson():
             assert unwrapped(phrase) in text, f"s9-01 does not state {name}: {phrase!r}"
 
 
+def test_the_statement_leaves_the_design_to_the_student():
+    """No passing ranges, no reasons for them, and one wording for targets
+    outside the cube (the nearest point), not a "decide" hint beside it."""
+    text = unwrapped(statement())
+    for name in REFERENCE_ONLY:
+        low, high = getattr(t, name)
+        assert f"from {low:g} to {high:g}" not in text, name
+    for giveaway in ("every correct solution passes", "$\\lambda^2 = 1$", "decide what",
+                     "millimetres short"):
+        assert giveaway not in text, giveaway
+    assert "justify the choice from your own measurements" in text
+    assert "the cube's point nearest to it" in text
+
+
 def test_the_starters_readme_and_docstrings_state_them_too(tmp_path):
     folder = starter.write_submission(tmp_path / "starter")
     readme = unwrapped((folder / "README.txt").read_text())
-    for phrase in (f"within {t.GEOMETRY_TOLERANCE:g} m", f"within {t.Q0_TOLERANCE:g} rad",
+    for phrase in (f"within {t.GEOMETRY_TOLERANCE:g} m", f"to {t.Q0_TOLERANCE:g} rad",
                    f"to {t.ROW_TOLERANCE:g} per entry",
                    f"below -{1e3 * t.CONSTRAINT_TOLERANCE:g} mm",
                    f"more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond",
                    f"within {1e3 * t.END_POINT_TOLERANCE:g} mm",
-                   f"more than {t.MAX_VELOCITY_STEP:g} rad/s",
+                   f"more than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (part 1)",
+                   f"or {t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (part 2)",
                    f"at least {t.FIGURE_POINTS} points",
                    f"within {t.PLANE_TARGET_HALF_SIDE:g} m",
                    f"x from {t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m",
                    f"z from {t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m",
-                   f"eta from {t.GAIN_RANGE[0]:g} to {t.GAIN_RANGE[1]:g} /s",
-                   f"from {t.DAMPING_RANGE[0]:g} to {t.DAMPING_RANGE[1]:g}",
-                   f"eta_d from {t.VFI_GAIN_RANGE[0]:g} to {t.VFI_GAIN_RANGE[1]:g} /s"):
+                   "pip install --pre dqrobotics==", "Python 3.10 or newer"):
         assert phrase in readme, phrase
-    common = (folder / "vs050_common.py").read_text()
-    assert "GAIN_RANGE" in common and "VFI_GAIN_RANGE" in common
+    # As many criteria as the grader judges, each listed once.
+    bullets = re.findall(r"^- ", (folder / "README.txt").read_text(), flags=re.M)
+    assert len(bullets) == len(grade.CRITERIA)
+    assert f"judges {len(grade.CRITERIA)} criteria" in readme
     for part in grade.manifest.PARTS.values():
         docstring = (folder / part.script).read_text().split('"""')[1]
         assert "simulate(targets=...)" in docstring and "homework_tolerances.py" in docstring
+    # The 0.2 m of an older box is gone: the grader's box is stated once.
+    plane = (folder / "vs050_plane_constraints.py").read_text()
+    assert "0.2 m of the" not in unwrapped(plane) and "PLANE_TARGET_HALF_SIDE" in plane
+
+
+def test_the_starter_names_its_stubs_by_their_code(tmp_path):
+    """A module-level stub is listed by the name it assigns (DEFAULTS), not
+    by the first comment line of its STARTER text."""
+    folder = starter.write_submission(tmp_path / "starter")
+    docstring = (folder / "vs050_common.py").read_text().split('"""')[1]
+    assert "\n- DEFAULTS: choose the three parameters" in docstring
+    assert "- #:" not in docstring
+    text, stubs = starter.strip_solution(
+        "# BEGIN SOLUTION: pick it\n# STARTER: #: a comment = not a name\n"
+        "# STARTER: VALUE = 1\nVALUE = 2\n# END SOLUTION\n")
+    assert stubs == [("VALUE", "pick it")] and text == "#: a comment = not a name\nVALUE = 1\n"
+
+
+def reference_parameters():
+    """The reference's DEFAULTS, and the numbers that follow from them and
+    would give them away: tau eta_d, the time constants 1/eta and 1/eta_d,
+    lambda."""
+    sys.path.insert(0, str(SOLUTIONS))
+    try:
+        import vs050_common as common
+    finally:
+        sys.path.pop(0)
+    p = common.DEFAULTS
+    values = {p.gain, p.damping, p.vfi_gain, t.TAU * p.vfi_gain, 1 / p.gain,
+              1 / p.vfi_gain, float(np.sqrt(p.damping))}
+    for name in REFERENCE_ONLY:
+        values |= set(getattr(t, name))
+    return values
+
+
+#: A parameter named in prose or code, then a number: "eta_d = 5", "gain=4.0",
+#: "lambda^2 0.01", "tau eta_d = 0.05", "1/eta_d = 0.2 s", "damping of 0.01".
+PARAMETER_NUMBER = re.compile(
+    r"(?:\b(?:eta(?:_d)?|gains?|damping|vfi_gain|lambda(?:\^2|2)?|tau\s*eta_d|1\s*/\s*eta(?:_d)?)"
+    r"|η_d|η|λ²|λ)\s*(?:=|:|is|of|to|from|\()?\s*(?P<number>[0-9]*\.?[0-9]+(?:e-?[0-9]+)?)",
+    re.IGNORECASE)
+
+
+def test_the_shipped_starter_holds_none_of_the_references_parameter_values(tmp_path):
+    """Every file of the starter, README included: no number written next to
+    a parameter's name is one of the reference's (or follows from them), the
+    tolerances carry no range, and DEFAULTS is the placeholder."""
+    folder = starter.write_submission(tmp_path / "starter")
+    secret = reference_parameters()
+    found = {}
+    for path in sorted(folder.rglob("*")):
+        if path.is_file():
+            text = path.read_text()
+            for match in PARAMETER_NUMBER.finditer(text):
+                value = float(match["number"])
+                if any(np.isclose(value, s, rtol=1e-9, atol=0) for s in secret):
+                    found.setdefault(path.name, []).append(match[0])
+    assert not found, f"the starter gives the reference's parameters away: {found}"
+    handed_out = grade.manifest.load_tolerances(folder / "homework_tolerances.py")
+    assert not [name for name in dir(handed_out) if name.endswith("_RANGE")]
+    assert "REFERENCE ONLY" not in (folder / "homework_tolerances.py").read_text()
+    assert "DEFAULTS = ControlParameters(gain=1.0, damping=1.0, vfi_gain=1.0)" in (
+        folder / "vs050_common.py").read_text()
+
+
+def test_the_parameter_pattern_catches_what_it_guards():
+    """The scan above is real: it finds the reference's values written in
+    each of the ways the solution's files write them."""
+    secret = reference_parameters()
+    for text in ("eta_d = 5 /s", "DEFAULTS = ControlParameters(gain=4.0, damping=0.01,"
+                 " vfi_gain=5.0)", "tau eta_d = 0.05", "1/eta_d = 0.2 s",
+                 "a damping of 0.01", "lambda^2 = 0.01", "the gain eta from 3 to 4 /s"):
+        values = [float(m["number"]) for m in PARAMETER_NUMBER.finditer(text)]
+        assert any(np.isclose(v, s) for v in values for s in secret), text
 
 
 def test_the_instructors_page_quotes_the_modules_numbers():
@@ -140,7 +237,7 @@ def measure(q, targets, kind):
         crossing = distance[entry:].max() - hw.SPHERE_RADIUS
         ends = targets
     short = np.linalg.norm(tip[hw.SEGMENT_ENDS] - ends, axis=1).max()
-    step = t.largest_velocity_step(np.diff(q, axis=0) / hw.TAU, hw.SEGMENT_ENDS)
+    step = rubric.largest_velocity_step(rubric.joint_velocities(q, hw.TAU), hw.SEGMENT_ENDS)
     return crossing, short, step
 
 
@@ -161,10 +258,67 @@ def test_the_reference_keeps_a_margin_at_the_corners_of_the_ranges(parts):
                 q = module.simulate(parameters, dq(targets)).q
                 for name, value in zip(("crossing", "short", "step"),
                                        measure(np.asarray(q), targets, kind)):
+                    if name == "step" and draw:
+                        continue      # smoothness is judged on the homework's targets
                     key = (kind, name)
                     if value > worst.get(key, (-np.inf,))[0]:
                         worst[key] = (value, corner, draw)
-    limits = {"crossing": 0.5 * t.CONSTRAINT_TOLERANCE, "short": 0.5 * t.END_POINT_TOLERANCE,
-              "step": 0.8 * t.MAX_VELOCITY_STEP}
-    over = {key: value for key, value in worst.items() if value[0] > limits[key[1]]}
+    limits = {"crossing": 0.5 * t.CONSTRAINT_TOLERANCE, "short": 0.5 * t.END_POINT_TOLERANCE}
+    steps = {"plane": 0.8 * t.MAX_VELOCITY_STEP_CUBE, "sphere": 0.8 * t.MAX_VELOCITY_STEP_SPHERE}
+    over = {key: value for key, value in worst.items()
+            if value[0] > (steps[key[0]] if key[1] == "step" else limits[key[1]])}
     assert not over, f"worst (value, corner, draw) over the margin: {over}; all: {worst}"
+
+
+class Recorded:
+    """A part's run as the grader reads it, from a trajectory simulated here."""
+
+    def __init__(self, kind, q):
+        self.kind, self.q = kind, np.asarray(q)
+
+    def value(self, step):
+        return self.q.tolist(), None
+
+
+#: What the solutions page calls wrong, with the criterion that must fail and
+#: by how much at least (measure / threshold): no reason on a threshold's edge.
+#: (label, (eta, lambda^2, eta_d), part, measure, factor)
+WRONG = [
+    ("eta_d = 100: the tip stopped at a face in one step", (4.0, 0.01, 100.0), "plane",
+     "step", 2.0),
+    ("eta = 10: the shaft swept across the sphere", (10.0, 0.01, 5.0), "sphere", "step", 1.4),
+    ("eta_d = 1: still short of a face", (4.0, 0.01, 1.0), "plane", "short", 1.8),
+    ("eta = 2: short of a target while the shaft pivots", (2.0, 0.01, 5.0), "sphere",
+     "short", 2.0),
+    ("lambda^2 = 1, the lesson's damping", (4.0, 1.0, 5.0), "plane", "short", 10.0),
+]
+
+
+@pytest.mark.parametrize("label, parameters, kind, name, factor", WRONG,
+                         ids=[w[0].split(":")[0] for w in WRONG])
+def test_what_the_solutions_call_wrong_fails_with_a_margin(parts, label, parameters, kind,
+                                                           name, factor):
+    common, planes, sphere = parts
+    module, targets = ((planes, hw.PLANE_TARGETS) if kind == "plane"
+                       else (sphere, hw.SPHERE_TARGETS))
+    q = np.asarray(module.simulate(common.ControlParameters(*parameters), dq(targets)).q)
+    crossing, short, step = measure(q, targets, kind)
+    threshold = {"short": t.END_POINT_TOLERANCE,
+                 "step": {"plane": t.MAX_VELOCITY_STEP_CUBE,
+                          "sphere": t.MAX_VELOCITY_STEP_SPHERE}[kind]}[name]
+    value = {"short": short, "step": step}[name]
+    assert value > factor * threshold, (label, value, threshold)
+    if name == "step":
+        # The grader's own check, on this trajectory, says so.
+        other = "sphere" if kind == "plane" else "plane"
+        other_q = np.asarray((sphere if kind == "plane" else planes).simulate(
+            common.ControlParameters(*parameters)).q)
+        passed, reason = grade.check_smooth([Recorded(kind, q), Recorded(other, other_q)])
+        assert not passed and "jumps in one step" in reason, reason
+
+
+def test_the_reference_passes_the_graders_smooth_check(parts):
+    common, planes, sphere = parts
+    passed, reason = grade.check_smooth([Recorded("plane", planes.simulate().q),
+                                         Recorded("sphere", sphere.simulate().q)])
+    assert passed, reason
