@@ -322,3 +322,19 @@ def test_the_reference_passes_the_graders_smooth_check(parts):
     passed, reason = grade.check_smooth([Recorded("plane", planes.simulate().q),
                                          Recorded("sphere", sphere.simulate().q)])
     assert passed, reason
+
+
+def test_the_rubric_leaves_out_only_the_target_switches():
+    """A jump of u where a new target takes over is not judged; the same
+    jump one step earlier or later is, and so is a stop in one step."""
+    tau, ends = hw.TAU, hw.SEGMENT_ENDS
+    steady = np.zeros(hw.SAMPLES - 1)
+    steady[ends[0]:] = 1.0                  # u jumps as segment 2 starts
+    q = np.cumsum(np.r_[0.0, tau * steady])[:, None] * np.ones(6)
+    assert rubric.judge_smooth(q, tau, ends, 0.3)[0]
+    for shift in (-1, 1):
+        late = np.zeros(hw.SAMPLES - 1)
+        late[ends[0] + shift:] = 1.0
+        q = np.cumsum(np.r_[0.0, tau * late])[:, None] * np.ones(6)
+        passed, step, at, _ = rubric.judge_smooth(q, tau, ends, 0.3)
+        assert not passed and np.isclose(step, 1.0) and np.isclose(at, tau * (ends[0] + shift))
