@@ -666,13 +666,13 @@ def check_smooth(part_runs):
             problems.append(f"{label}: {why}")
             continue
         smooth, step, at, peak = rubric.judge_smooth(q, hw.TAU, hw.SEGMENT_ENDS, limit)
-        measured = (f"largest step of u {step:.3f} rad/s at t = {at:.2f} s (allowed "
-                    f"{limit:g} rad/s; peak |u| {peak:.2f} rad/s)")
+        allowed = f"(allowed {limit:g} rad/s; peak |u| {peak:.2f} rad/s)"
         if smooth:
-            parts.append(f"{label}: {measured}")
+            parts.append(f"{label}: largest step of u {step:.3f} rad/s {allowed}")
         else:
-            problems.append(f"{label}: a joint velocity jumps in one step, away from "
-                            f"the target switches: {measured}")
+            problems.append(f"{label}: a joint velocity jumps by {step:.3f} rad/s in one "
+                            f"step at t = {at:.2f} s, away from the target switches "
+                            f"{allowed}")
     if problems:
         return False, "; ".join(problems)
     return True, "; ".join(parts)

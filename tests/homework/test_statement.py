@@ -314,7 +314,7 @@ def test_what_the_solutions_call_wrong_fails_with_a_margin(parts, label, paramet
         other_q = np.asarray((sphere if kind == "plane" else planes).simulate(
             common.ControlParameters(*parameters)).q)
         passed, reason = grade.check_smooth([Recorded(kind, q), Recorded(other, other_q)])
-        assert not passed and "jumps in one step" in reason, reason
+        assert not passed and "jumps by" in reason, reason
 
 
 def test_the_reference_passes_the_graders_smooth_check(parts):
