@@ -45,14 +45,34 @@ def answered(*values):
             raise NotAnswered()
 
 
-def array(value, name, shape=None, hint=""):
-    """A float array from value, or BadInput saying what was wrong."""
+# More entries than this in one answer is not an answer to any exercise of the
+# lesson (its largest, exercise 9's W, has 21 x 7); a larger one gets a
+# message before any work is done on it.
+MAX_ENTRIES = 2_000
+
+
+def array(value, name, shape=None, hint="", max_entries=MAX_ENTRIES):
+    """A finite real float array from value, or BadInput saying what was
+    wrong: a DQ, something numpy cannot read (or whose conversion raises),
+    complex numbers, more than max_entries entries, the wrong shape, nan."""
     if isinstance(value, DQ):
         raise BadInput(f"{name} is a DQ; this answer is a numpy array "
                        f"(use vec4(...) or vec8(...) to turn a DQ into one).")
     try:
-        result = np.asarray(value, dtype=float)
-    except Exception:                   # whatever numpy cannot read as numbers
+        raw = np.asarray(value)
+    except Exception:                   # whatever numpy cannot read, or __array__ raising
+        raise BadInput(f"{name} must be a numpy array of numbers; yours is a "
+                       f"{type(value).__name__} that numpy cannot read as numbers.") from None
+    if raw.size > max_entries:
+        raise BadInput(f"{name} has {raw.size} entries; this exercise's answer has far fewer "
+                       f"(at most {max_entries} are read). Check its shape.")
+    if np.iscomplexobj(raw):
+        raise BadInput(f"{name} holds complex numbers; the answer is real. An imaginary part "
+                       f"usually comes from a square root of a negative number: check the "
+                       f"signs.")
+    try:
+        result = np.asarray(raw, dtype=float)
+    except Exception:                   # strings, objects, ragged lists
         raise BadInput(f"{name} must be a numpy array of numbers; yours is a "
                        f"{type(value).__name__} that numpy cannot read as numbers.") from None
     if shape is not None and result.shape != tuple(shape):
@@ -61,6 +81,14 @@ def array(value, name, shape=None, hint=""):
     if not np.all(np.isfinite(result)):
         raise BadInput(f"{name} contains nan or inf: check for a division by zero.")
     return result
+
+
+def shape_of(value):
+    """np.shape(value), or None when numpy cannot even look at it."""
+    try:
+        return np.shape(value)
+    except Exception:                   # a hostile __array__ or __len__
+        return None
 
 
 def number(value, name):

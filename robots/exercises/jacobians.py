@@ -17,17 +17,16 @@ JACOBIAN_ITEMS = {
     "F": "plane-to-point: the robot plane with normal k (end-effector frame) and the point 2j",
     "G": "point-to-plane: the tip and the plane y = 0",
 }
-_JACOBIAN_HINTS = {
-    "A": "its distance is the tip's z coordinate minus 1: can a joint of this robot change t_z?",
-    "B": "D = t_x^2 + t_y^2 + t_z^2, and the joints change t_x and t_y.",
-    "C": "D = t_x^2 + t_y^2 + (t_z - 3)^2: which terms can the robot change?",
-    "D": "the distance to a vertical line is measured horizontally.",
-    "E": "a vertical line's distance to a point of the plane z = 0 is measured from the "
-         "line's foot, the tip (section 7).",
-    "F": "the robot plane with normal k through the tip is the plane z = 0 at every "
-         "configuration.",
-    "G": "its distance is t_y.",
-}
+# The feedback names no letter: naming the first wrong one would let a learner
+# find the answer by flipping letters one at a time. It says which kind of
+# mistake there is, how many letters it concerns, and the geometric question
+# to ask of each item (section 7's reasoning), never its answer.
+ZERO_HINT = ("A distance Jacobian is zero when no joint velocity changes the distance: ask, "
+             "for each item, whether this planar robot (every joint axis along z, the tip in "
+             "the plane z = 0) can move the distance at all.")
+EQUAL_HINT = ("Two Jacobians are equal when their distances differ by a constant at every "
+              "configuration: write each squared distance in t_x, t_y (and the constants) "
+              "and compare, as section 7 did for the line along k.")
 
 
 def jacobian_items(q):
@@ -101,29 +100,49 @@ def diagnose_jacobian_predictions(zero, equal, q):
     values = {letter: J.reshape(-1) for letter, J in jacobian_items(q).items()}
     zero_ref = {letter for letter, J in values.items() if np.abs(J).max() < 1e-9}
     problems = []
-    for letter in JACOBIAN_ITEMS:
-        if (letter in zero) != (letter in zero_ref):
-            state = "zero" if letter in zero else "not zero"
-            problems.append(f"{letter} ({JACOBIAN_ITEMS[letter]}): you predicted {state}. "
-                            f"Hint: {_JACOBIAN_HINTS[letter]}")
-            break
-    group_of = {letter: group for group in groups for letter in group}
-    for letter in JACOBIAN_ITEMS:
-        if letter in zero_ref:
-            continue
-        same_ref = {other for other in values if other not in zero_ref
-                    and close(values[other], values[letter])}
-        same = group_of.get(letter, {letter}) - zero_ref | {letter}
-        if same != same_ref:
-            if same - same_ref:
-                other = sorted(same - same_ref)[0]
-                problems.append(f"{letter} and {other} are in one group, but their "
-                                f"Jacobians differ. Hint for {letter}: "
-                                f"{_JACOBIAN_HINTS[letter]}")
+    wrongly_zero, missed_zero = len(zero - zero_ref), len(zero_ref - zero)
+    if wrongly_zero or missed_zero:
+        parts = []
+        if wrongly_zero:
+            parts.append(f"{_count(wrongly_zero)} of the letters in zero "
+                         f"{'has' if wrongly_zero == 1 else 'have'} a Jacobian that is not zero")
+        if missed_zero:
+            parts.append(f"{_count(missed_zero)} zero Jacobian{'' if missed_zero == 1 else 's'} "
+                         f"{'is' if missed_zero == 1 else 'are'} missing from zero")
+        sentence = " and ".join(parts)
+        problems.append(sentence[0].upper() + sentence[1:] + ". Hint: " + ZERO_HINT)
+    else:
+        # The right partition of the non-zero Jacobians into equal ones.
+        nonzero = [letter for letter in JACOBIAN_ITEMS if letter not in zero_ref]
+        classes = []
+        for letter in nonzero:
+            home = next((c for c in classes if close(values[c[0]], values[letter])), None)
+            if home is None:
+                classes.append([letter])
             else:
-                problems.append(f"{letter}'s Jacobian equals that of at least one letter "
-                                f"outside its group. Hint: {_JACOBIAN_HINTS[letter]}")
-            break
+                home.append(letter)
+        ref_groups = [set(c) for c in classes if len(c) > 1]
+        mixed = [g for g in groups if not any(g <= r for r in ref_groups)]
+        incomplete = [g for g in groups if g not in ref_groups and g not in mixed]
+        ungrouped = [r for r in ref_groups if not any(g & r for g in groups)]
+        if mixed:
+            problems.append(f"{_count(len(mixed)).title()} of your groups "
+                            f"hold{'s' if len(mixed) == 1 else ''} Jacobians that are not all "
+                            "equal. Hint: " + EQUAL_HINT)
+        elif incomplete:
+            problems.append(f"{_count(len(incomplete)).title()} of your groups "
+                            f"{'is' if len(incomplete) == 1 else 'are'} right as far as "
+                            f"{'it goes' if len(incomplete) == 1 else 'they go'}, but a "
+                            "Jacobian left out of it equals those in it (equality carries "
+                            "over: merge what is equal). Hint: " + EQUAL_HINT)
+        elif ungrouped:
+            problems.append("Some Jacobians that you left out of every group are equal to each "
+                            "other. Hint: " + EQUAL_HINT)
     return verdict(problems, "Compute the seven Jacobians with DQ_Kinematics to see it.")
+
+
+def _count(k):
+    """1 -> "one", 2 -> "two", ...: how many letters, in words."""
+    return ("one", "two", "three", "four", "five", "six", "seven")[k - 1]
 
 

@@ -38,19 +38,20 @@ def _block_names(n, in_order):
 
 
 @exercise(LESSON, 2)
-def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max):
-    """W qdot <= w for q_minus <= q <= q_plus (through the gain eta_jl) and
-    |qdot_i| <= qdot_max_i: the four blocks of n rows (position lower,
-    position upper, velocity lower, velocity upper), in any order and with
-    any positive factor on a row, since neither changes the feasible set.
-    The 2n rows that keep the tighter bound of each joint are accepted too."""
+def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max, margin=0.0):
+    """W qdot <= w keeping q_minus + margin <= q <= q_plus - margin (through
+    the gain eta_jl) and |qdot_i| <= qdot_max_i. The statement asks for the
+    four blocks of n rows (position lower, position upper, velocity lower,
+    velocity upper); the check accepts any rows with exactly their feasible
+    set: any order, a positive factor on a row, rows that the others imply
+    (the 2n rows that keep the tighter bound of each joint, say)."""
     answered(W, w)
     q = array(q, "q")
     n = len(q)
     q_minus, q_plus = array(q_minus, "q_minus", (n,)), array(q_plus, "q_plus", (n,))
     qdot_max = array(qdot_max, "qdot_max", (n,))
-    eta_jl = number(eta_jl, "eta_jl")
-    W_ref, w_ref = joint_limit_rows(q, q_minus, q_plus, eta_jl, qdot_max)
+    eta_jl, margin = number(eta_jl, "eta_jl"), number(margin, "margin")
+    W_ref, w_ref = joint_limit_rows(q, q_minus + margin, q_plus - margin, eta_jl, qdot_max)
 
     if array(W, "W").shape == (n, 4 * n):
         raise BadInput("W is transposed: it has one row per constraint and one column "
@@ -58,20 +59,29 @@ def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max):
     W, w = rows.read(W, w, n)
     comparison = rows.compare(W, w, W_ref, w_ref)
     if comparison.same:
-        return True, (CORRECT + f" These {4 * n} rows keep every joint within its position "
-                      "limits and its velocity limits.")
-    W_min, w_min = tighter_rows(W_ref, w_ref)
-    if rows.same_rows(W, w, W_min, w_min):             # those rows, and no others
-        return True, (CORRECT + f" Your {2 * n} rows take the tighter of the two bounds "
-                      "joint by joint: the same feasible set as the stacked rows the "
-                      f"exercise asks for ({4 * n} rows), which need no minimum.")
+        return True, (CORRECT + f" Your rows hold the four blocks ({4 * n} rows), and nothing "
+                      "that changes their feasible set: every joint stays within its position "
+                      "limits, margin included, and its velocity limits.")
+    if not comparison.restricting and not comparison.loosening:
+        return True, (CORRECT + f" Your {W.shape[0]} rows have exactly the feasible set of "
+                      f"the four blocks ({4 * n} rows): where they differ from them, your "
+                      "rows imply the missing ones.")
     if not comparison.missing:          # every row, and more
         return False, (NOT_YET + " Your W and w hold every row of the four blocks, but "
                        f"row {comparison.restricting[0]} forbids velocities that the joint "
                        "limits allow: remove it.")
-    if W.shape[0] == 2 * n and rows.align(W, w, W_min, w_min) is not None:
-        raise BadInput(f"W has {2 * n} rows: that is the joint-position part only. Stack "
-                       f"the {2 * n} joint-velocity rows below it, {4 * n} rows in all.")
+    if W.shape[0] == 2 * n and rows.align(W, w, W_ref[:2 * n], w_ref[:2 * n]) is not None:
+        # Rows of the position kind only: judge them as the position blocks.
+        stacked_ok, stacked = diagnose_joint_limits(
+            np.vstack([W, W_ref[2 * n:]]), np.concatenate([w, w_ref[2 * n:]]),
+            q, q_minus, q_plus, eta_jl, qdot_max, margin)
+        if stacked_ok:
+            return False, (NOT_YET + f" W has {2 * n} rows: the joint-position part, "
+                           f"right. Stack the {2 * n} joint-velocity rows below it, "
+                           f"{4 * n} rows in all.")
+        return False, (NOT_YET + f" W has {2 * n} rows, the joint-position part only (the "
+                       f"{2 * n} joint-velocity rows are missing), and they are not right "
+                       "either: " + stacked[len(NOT_YET) + 1:])
     if W.shape[0] != 4 * n:
         return False, (NOT_YET + f" W has {W.shape[0]} rows; the exercise has {4 * n}, one "
                        f"per inequality: {n} for each of the four blocks (position lower "
@@ -101,7 +111,18 @@ def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max):
     if not close(w, w_ref) and not problems:
         lower, upper = slice(0, n), slice(n, 2 * n)
         vlower, vupper = slice(2 * n, 3 * n), slice(3 * n, 4 * n)
-        if close(w[lower], eta_jl * (q_minus - q)):
+        q_minus, q_plus = q_minus + margin, q_plus - margin     # the limits to keep
+        if margin != 0 and (close(w[lower], -eta_jl * (q_minus - margin - q))
+                            or close(w[upper], eta_jl * (q_plus + margin - q))):
+            problems.append("The position rows of w use the joint limits themselves: the "
+                            "exercise keeps each joint a margin inside them, between "
+                            "q_minus + margin and q_plus - margin.")
+        elif margin != 0 and (close(w[lower], -eta_jl * (q_minus - q) + margin)
+                              or close(w[upper], eta_jl * (q_plus - q) + margin)):
+            problems.append("The margin is added to the velocity bound, not to the limit: "
+                            "shift the limits by the margin first, then multiply the gaps "
+                            "by eta_jl.")
+        elif close(w[lower], eta_jl * (q_minus - q)):
             problems.append(f"w has the wrong sign in {names[0]}: multiplying "
                             "eta_jl (q_minus - q) <= qdot by -1 flips the bound too.")
         elif close(w[lower], -eta_jl * (q_plus - q)) and close(w[upper], eta_jl * (q_minus - q)):

@@ -45,7 +45,7 @@ def diagnose_qp_objective(H, f, J, x_tilde, eta, damping_factor):
         if close(H, 2 * H_ref):
             problems.append(
                 "H is twice what the controller builds: 2(J^T J + ...) is the Hessian of F "
-                "itself. The controller hands the solver F/2 (cell s4-04): the same "
+                "itself. The controller hands the solver F/2 (section 4, Checking it with DQ Robotics): the same "
                 "minimizer, without the factor 2.")
         elif lam**2 != lam and close(H, J.T @ J + lam * np.eye(n)):
             problems.append(

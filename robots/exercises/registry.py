@@ -86,7 +86,11 @@ def chapters():
 
 
 def _guarded(diagnose, number):
-    """diagnose, with NotAnswered and BadInput turned into (False, message)."""
+    """diagnose, with NotAnswered and BadInput turned into (False, message),
+    and, last, any other exception: an answer built to break the check (an
+    object whose methods raise, say) gets a message, never a traceback. The
+    checks read every answer through feedback.array and .number, so this
+    is a net under them, not the way they judge."""
     @functools.wraps(diagnose)
     def guarded(*args, **kwargs):
         try:
@@ -96,6 +100,13 @@ def _guarded(diagnose, number):
             return False, f"Exercise {number} is not answered yet: {what}"
         except BadInput as problem:
             return False, str(problem)
+        except Exception as error:      # noqa: BLE001 - see the docstring
+            text = str(error)
+            text = text if len(text) <= 200 else text[:200] + "..."
+            return False, (f"Not yet. The check of exercise {number} could not read your "
+                           f"answer ({type(error).__name__}: {text}). Give it the types "
+                           "the exercise asks for: numpy arrays or lists of real numbers, "
+                           "sets of letters, DQ planes.")
     return guarded
 
 

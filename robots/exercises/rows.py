@@ -25,8 +25,10 @@ ROW_TOLERANCE = 1e-6
 # program's round-off (about 1e-12 here), far below any mistake worth a
 # message.
 CUT_TOLERANCE = 1e-7
-# More rows than this is not a constraint a learner means to write.
-MAX_ROWS = 10_000
+# More rows than this is not a constraint of any exercise of the lesson (the
+# largest has 28); each unexpected row costs a linear program, so a larger W
+# gets a message before any is solved.
+MAX_ROWS = 100
 
 
 def read(W, w, n, W_name="W", w_name="w"):
@@ -41,7 +43,7 @@ def read(W, w, n, W_name="W", w_name="w"):
                        f"one per joint.")
     if W.shape[0] > MAX_ROWS:
         raise BadInput(f"{W_name} has {W.shape[0]} rows; a constraint of this exercise has "
-                       f"a few dozen.")
+                       f"a few dozen at most, and the check reads up to {MAX_ROWS}.")
     w = array(w, w_name)
     if w.shape == (W.shape[0], 1):
         w = w[:, 0]
@@ -84,6 +86,8 @@ def restricts(a, b, W, w):
     not with the package: only a check that meets an unexpected row needs it.)
     :raises ValueError: when W x <= w holds for no x at all.
     """
+    if slab_bound(a, W, w) <= b + CUT_TOLERANCE * (1 + abs(b)):
+        return False                 # proven without a linear program
     from scipy.optimize import linprog
 
     result = linprog(-np.asarray(a, float), A_ub=W, b_ub=w, bounds=(None, None),
@@ -95,6 +99,38 @@ def restricts(a, b, W, w):
     if result.status != 0:
         raise RuntimeError(f"the linear program failed: {result.message}")
     return -result.fun > b + CUT_TOLERANCE * (1 + abs(b))
+
+
+def slab_bound(a, W, w):
+    """An upper bound of a x over W x <= w, found without a linear program,
+    or inf. Rows come in opposite pairs (a joint's lower and upper limit, a
+    frame between two parallel walls): each pair bounds one direction c x
+    from both sides, a slab. When n such directions are independent, the
+    slabs hold a parallelepiped that contains the feasible set, and the
+    largest a x over it is a sum over its directions. It is exact for a box
+    (exercise 2) and proves most rows harmless in a few microseconds; where
+    it is not enough (nearly parallel directions), restricts solves the LP."""
+    Wn, wn = normalized(W, w)
+    n = Wn.shape[1]
+    opposite = np.abs(Wn @ Wn.T + 1) < 1e-9          # row i = -row j
+    directions, lower, upper = [], [], []
+    for i, j in zip(*np.nonzero(np.triu(opposite))):
+        candidate = directions + [Wn[i]]
+        if np.linalg.matrix_rank(np.array(candidate), tol=1e-6) == len(candidate):
+            directions.append(Wn[i])
+            upper.append(wn[i])                       # Wn[i] x <= wn[i]
+            lower.append(-wn[j])                      # -Wn[i] x <= wn[j]
+        if len(directions) == n:
+            break
+    if len(directions) < n:
+        return np.inf
+    C = np.array(directions)
+    with np.errstate(all="ignore"):
+        c = np.linalg.solve(C.T, np.asarray(a, float))   # a x = c . (C x)
+        bound = np.sum(np.maximum(c * np.array(lower), c * np.array(upper)))
+    if not np.isfinite(bound) or np.abs(c).max() > 1e8:   # too ill-conditioned to trust
+        return np.inf
+    return float(bound)
 
 
 @dataclass

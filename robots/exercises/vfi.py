@@ -90,9 +90,9 @@ def diagnose_vfi_rows(W, w, D_obstacle, J_obstacle, d_obstacle,
     return verdict(problems, "")
 
 
-# Exercise 8 accepts eta_d within this relative distance of the exact value
-# (the statement says so): "about 2 per second" is a right answer, and so is
-# the discrete-time value, 1 % below the continuous one here.
+# Exercise 8 accepts eta_d within this relative distance of either exact value,
+# the continuous-time one or the discrete-time one, about 1 % below it here
+# (the statement and the feedback name both): "about 2 per second" is right.
 APPROACH_TOLERANCE = 0.01
 
 
@@ -117,10 +117,13 @@ def diagnose_approach_gain(eta_d, approach_time, fraction_left, tau):
     def near(a, b, tolerance=APPROACH_TOLERANCE):
         return abs(a - b) <= tolerance * abs(b)
 
+    accepted = (f"the check accepts eta_d within {APPROACH_TOLERANCE * 100:g} % of either "
+                "of two values: the continuous-time one, from e^(-eta_d T), or the "
+                "discrete-time one, from the sampled loop's (1 - tau eta_d)^(T/tau)")
     if near(eta_d, eta_continuous) or near(eta_d, eta_discrete):
         return True, (CORRECT + f" At the fastest allowed approach, {left * 100:g} % of "
-                      f"the distance is left after {T:g} s (the check accepts eta_d within "
-                      f"{APPROACH_TOLERANCE * 100:g} %).")
+                      f"the distance is left after {T:g} s: {accepted}, here "
+                      f"{eta_continuous:.4f} and {eta_discrete:.4f} per second.")
     if eta_d <= 0:
         return False, NOT_YET + " eta_d must be positive: it is a gain."
     if tau * eta_d > 1:
@@ -136,12 +139,12 @@ def diagnose_approach_gain(eta_d, approach_time, fraction_left, tau):
     elif near(eta_d, log(1 / (1 - left)) / T):
         hint = "you used the fraction covered where the fraction left is meant."
     elif near(eta_d, eta_continuous, 0.1):
-        hint = (f"you are close, but more than {APPROACH_TOLERANCE * 100:g} % away: compute "
-                "eta_d from the given values instead of rounding by hand.")
+        hint = ("you are close, but outside both tolerances: compute eta_d from the given "
+                "values instead of rounding by hand.")
     else:
         hint = ("the distance left decays like e^(-eta_d t), section 6: solve "
                 "e^(-eta_d T) = fraction_left for eta_d.")
     left_with_yours = np.exp(-eta_d * T)
     return False, (NOT_YET + f" With your eta_d, e^(-eta_d T) leaves {left_with_yours:.1%} "
-                   f"of the distance after {T:g} s, at the fastest allowed approach. "
-                   f"Hint: {hint}")
+                   f"of the distance after {T:g} s, at the fastest allowed approach; "
+                   f"{accepted}. Hint: {hint}")

@@ -8,7 +8,8 @@ from dqrobotics.utils import DQ_Geometry
 
 from robots.exercises import rows
 from robots.exercises.feedback import (CORRECT, NOT_YET, BadInput, NotAnswered, answered,
-                                       array, close, first_difference, number, verdict)
+                                       array, close, first_difference, number, shape_of,
+                                       verdict)
 from robots.exercises.registry import LESSON, exercise
 from robots.seven_dof_planar import SevenDofPlanarRobotDH
 
@@ -21,11 +22,11 @@ def _plane_problem(plane, name):
     normal, d_part = vec4(P(plane)), vec4(D(plane))
     norm = np.linalg.norm(normal)
     if abs(normal[0]) < 1e-12 and np.abs(d_part[1:]).max() < 1e-12 and abs(norm - 1) > 1e-12:
-        return (f"{name} is not a plane: the norm of its normal differs from 1 by "
-                f"{abs(norm - 1):.1e} (DQ Robotics accepts 1e-12). Scale the normal to unit "
-                "length with numpy rather than typed decimals: a DQ cannot be divided by a "
-                "number, so multiply it by 1 / np.sqrt(...) or use normalize(...); then "
-                "compute d_pi with the unit normal.")
+        return (f"{name} is not a plane: its normal has norm {norm:.6g}, and DQ Robotics "
+                "needs a unit normal (1 within 1e-12). Make it unit with numpy, without "
+                "rounding: a DQ cannot be divided by a number, so multiply it by "
+                "1 / np.sqrt(...) or use normalize(...); then compute d_pi with the unit "
+                "normal.")
     return (f"{name} is not a plane: its primary part must be a unit pure quaternion "
             "(the normal) and its dual part a real number (d_pi).")
 
@@ -120,7 +121,15 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d):
     W_row, w_entry = W_row / factor, w_entry / factor
     problems = []
     if not close(W_row, W_ref):
-        if close(W_row, -W_ref):
+        if close(W_row, -W_ref) and abs(w_entry - w_ref) > 1e-9 * max(1.0, abs(w_ref)) \
+                and abs(w_entry + w_ref) > 1e-9 * max(1.0, abs(w_ref)):
+            # Both parts belong to a plane with the opposite normal: most likely
+            # the other wall of section 8.1, not a sign slip in this row.
+            problems.append("W_row and w_entry are the row of a plane whose normal is "
+                            "opposite to this wall's: did you take the other wall? The "
+                            "exercise's wall is the one passed to the check (section 8.1's "
+                            "bottom wall, normal +j).")
+        elif close(W_row, -W_ref):
             problems.append("W_row has the wrong sign: keeping a distance from decreasing "
                             "too fast is -J_d qdot <= eta_d d.")
         elif close(W_row, wall_row(robot, q, frame, wall, eta_d, pad_front=True)[0]):
@@ -138,7 +147,8 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d):
         else:
             index = first_difference(W_row, W_ref)[0]
             problems.append(f"W_row[{index}] is the first wrong entry.")
-    if abs(w_entry - w_ref) > 1e-9 * max(1.0, abs(w_ref)):
+    other_wall = bool(problems) and problems[0].startswith("W_row and w_entry are")
+    if abs(w_entry - w_ref) > 1e-9 * max(1.0, abs(w_ref)) and not other_wall:
         if abs(w_entry + w_ref) <= 1e-9 * max(1.0, abs(w_ref)):
             problems.append("w_entry has the wrong sign: the frame is on the allowed side, "
                             "so its distance is positive.")
@@ -156,13 +166,21 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d):
 # Exercise 9 judges the learner's rows, not a simulated motion. A VFI bounds
 # only the first-order change of a distance: in the lesson's sampled loop one
 # step of the two-wall run misses its first-order prediction by up to
-# 38.2 mm (cell s8-16 prints it), so a right constraint can let a frame
-# overshoot a wall that the arm meets at speed, and the former test by
-# simulation (no frame more than CROSSING_TOLERANCE = 1e-4 m beyond a wall,
-# "O(tau^2), far below this") could reject a right answer, while it accepted
-# constraints that merely froze the robot. So the check compares the rows
-# with those of the walls at several configurations of the two-wall run.
-ROW_CONFIGURATIONS = 9
+# 38.2 mm (section 8.1 prints it), so a right constraint can let a frame
+# overshoot a wall that the arm meets at speed, and a test by simulation
+# could reject a right answer. So the check compares the rows with those of
+# the walls at every configuration of the two-wall run, all 401: row by row
+# where they are the walls' rows (cheap), and by their feasible sets where
+# they are not (rows.compare; its slab bound spares most linear programs).
+# A row that restricts qdot anywhere along the run, between any two samples
+# of a coarser check too, fails; for the message, the controller's command
+# with and without it says whether it also changes the motion there.
+# Section 8.1's example, whose commands the check compares: the translation
+# controller (gain 10, lambda^2 = 1) towards 7j.
+EXAMPLE_GAIN, EXAMPLE_DAMPING, EXAMPLE_TARGET = 10.0, 1.0, 7 * j_
+# Commands closer than this (relative to 1 + |u|) are the same command: far
+# above quadprog's round-off, far below any change of the motion.
+COMMAND_TOLERANCE = 1e-6
 
 
 def joint_frame_distances(robot, q, wall):
@@ -213,13 +231,14 @@ def _learners_rows(constraint, q, n, where):
         return rows.read(W, w, n, W_name=f"Your constraint's W at {where}",
                          w_name=f"its w at {where}")
     except BadInput as problem:
-        if np.ndim(W) == 2 and np.shape(W)[1] < n:
+        shape = shape_of(W)
+        if shape is not None and len(shape) == 2 and shape[1] < n:
             raise BadInput(f"{str(problem)[:-1]}: pad joint-frame Jacobians with zeros "
                            f"to n = {n} columns.") from None
         raise
 
 
-def _row_problem(comparison, W, w, W_ref, w_ref, labels, new_wall, where):
+def _row_problem(comparison, W, w, W_ref, w_ref, labels, new_wall, where, changes_command):
     """The first thing wrong with the answer's rows at one configuration,
     in words, or None. labels[j] = (frame, wall index) of reference row j."""
     Wn, wn = rows.normalized(W, w)
@@ -247,11 +266,68 @@ def _row_problem(comparison, W, w, W_ref, w_ref, labels, new_wall, where):
                 "constraint needs one row per joint frame and per wall, rebuilt at each q.")
     if comparison.restricting:
         row = comparison.restricting[0]
+        effect = ("; there it changes the controller's command, so the arm would move "
+                  "differently" if changes_command else
+                  "; there it happens not to change the controller's command, but in "
+                  "another motion it would")
         return (f"At {where}, row {row} of your W is none of the walls' rows and forbids "
-                "joint velocities that the walls allow: the constraint must keep the joint "
-                "frames out of the walls and restrict nothing else (a cap on the joint "
-                "speeds, for example, changes the motion).")
+                f"joint velocities that the walls allow{effect}. The constraint must keep "
+                "the joint frames out of the walls and restrict nothing else.")
     return None
+
+
+def _quick_match(W, w, W_ref, w_ref):
+    """(missing, extra): the reference rows that no answer row equals, and
+    the answer rows that equal no reference row, both up to a positive
+    factor; all rows at once, no linear program."""
+    Wn, wn = rows.normalized(W, w)
+    Wr, wr = rows.normalized(W_ref, w_ref)
+    same_W = np.all(np.abs(Wn[None, :, :] - Wr[:, None, :])
+                    <= 1e-8 + 1e-6 * np.abs(Wr[:, None, :]), axis=2)
+    same_w = np.abs(wn[None, :] - wr[:, None]) <= rows.ROW_TOLERANCE * (1 + np.abs(wr[:, None]))
+    equal = same_W & same_w                         # (reference row, answer row)
+    return np.flatnonzero(~equal.any(axis=1)).tolist(), np.flatnonzero(~equal.any(axis=0)).tolist()
+
+
+def _compare(W, w, W_ref, w_ref):
+    """rows.compare, or, where the walls' rows leave no feasible qdot (a frame
+    beyond a wall), the comparison of the rows alone."""
+    try:
+        return rows.compare(W, w, W_ref, w_ref)
+    except ValueError:
+        comparison = rows.Comparison(rows.match(*rows.normalized(W, w),
+                                                *rows.normalized(W_ref, w_ref)))
+        comparison.loosening = comparison.missing
+        return comparison
+
+
+_SOLVER = []        # one DQ_QuadprogSolver, made on first use and kept
+
+
+def _command(robot, q, W, w):
+    """The command of section 8.1's controller at q under W qdot <= w (the
+    QP of section 4), or None when the rows leave no feasible qdot."""
+    from dqrobotics.solvers import DQ_QuadprogSolver
+
+    if not _SOLVER:
+        _SOLVER.append(DQ_QuadprogSolver())
+    x = robot.fkm(q)
+    J = DQ_Kinematics.translation_jacobian(robot.pose_jacobian(q), x)
+    H = J.T @ J + EXAMPLE_DAMPING * np.eye(len(q))
+    f = EXAMPLE_GAIN * J.T @ vec4(translation(x) - EXAMPLE_TARGET)
+    try:
+        return np.asarray(_SOLVER[0].solve_quadratic_program(H, f, W, w, None, None))
+    except Exception:                   # quadprog: "constraints are inconsistent"
+        return None
+
+
+def _changes_command(robot, q, W, w, W_ref, w_ref):
+    """Whether the controller's command at q differs under the answer's rows
+    and under the walls' rows."""
+    u, u_ref = _command(robot, q, W, w), _command(robot, q, W_ref, w_ref)
+    if u is None or u_ref is None:
+        return (u is None) != (u_ref is None)
+    return bool(np.any(np.abs(u - u_ref) > COMMAND_TOLERANCE * (1 + np.abs(u_ref))))
 
 
 @exercise(LESSON, 9)
@@ -259,11 +335,12 @@ def diagnose_third_wall(third_wall, constraint, walls, eta_d, two_wall_run):
     """third_wall: a plane that keeps the robot, base and joint frames, on its
     allowed side at q(0) = two_wall_run[0], and that the two-wall run
     (two_wall_run, its configurations) crosses. constraint(robot, q) -> (W, w):
-    at ROW_CONFIGURATIONS configurations of that run, the wall constraint of
-    section 8.1 for `walls` and third_wall with the gain eta_d. It must hold
-    the new wall's row (-J_d, eta_d d) for every joint frame, up to the order
-    of the rows and a positive factor on each, keep every row of the old
-    walls (or rows that imply them), and restrict qdot in no other way."""
+    at every configuration of that run, the wall constraint of section 8.1
+    for `walls` and third_wall with the gain eta_d. It must hold the new
+    wall's row (-J_d, eta_d d) for every joint frame, up to the order of the
+    rows and a positive factor on each, keep every row of the old walls (or
+    rows that imply them), and restrict qdot in no other way, at any
+    configuration of the run."""
     answered(third_wall, constraint)
     if not callable(constraint):
         raise BadInput("constraint must be a function constraint(robot, q) returning "
@@ -277,7 +354,7 @@ def diagnose_third_wall(third_wall, constraint, walls, eta_d, two_wall_run):
     eta_d = number(eta_d, "eta_d")
     robot = SevenDofPlanarRobotDH.kinematics()
     n = robot.get_dim_configuration_space()
-    run = array(two_wall_run, "two_wall_run")
+    run = array(two_wall_run, "two_wall_run", max_entries=100_000)     # given data
     if run.ndim != 2 or run.shape[1] != n or len(run) < 2:
         raise BadInput(f"two_wall_run must be the configurations of the two-wall run, one "
                        f"row of n = {n} joint angles per sample (wall_q); yours has shape "
@@ -299,18 +376,18 @@ def diagnose_third_wall(third_wall, constraint, walls, eta_d, two_wall_run):
 
     all_walls = walls + (third_wall,)
     labels = [(frame, wall) for frame in range(n) for wall in range(len(all_walls))]
-    samples = np.unique(np.linspace(0, len(run) - 1, ROW_CONFIGURATIONS).round().astype(int))
-    for k in samples:
+    for k, q in enumerate(run):
         where = "q(0)" if k == 0 else f"two_wall_run[{k}]"
-        W, w = _learners_rows(constraint, run[k], n, where)
-        W_ref, w_ref = wall_rows(robot, run[k], all_walls, eta_d)
-        try:                            # the rows, and the feasible sets they define
-            comparison = rows.compare(W, w, W_ref, w_ref)
-        except ValueError:              # frames beyond a wall leave no feasible qdot:
-            comparison = rows.Comparison(rows.match(*rows.normalized(W, w),
-                                                    *rows.normalized(W_ref, w_ref)))
-            comparison.loosening = comparison.missing       # compare the rows only
-        problem = _row_problem(comparison, W, w, W_ref, w_ref, labels, len(walls), where)
+        W, w = _learners_rows(constraint, q, n, where)
+        W_ref, w_ref = wall_rows(robot, q, all_walls, eta_d)
+        missing, extra = _quick_match(W, w, W_ref, w_ref)
+        if not missing and not extra:
+            continue                    # the walls' rows, in some order and scaling
+        comparison = _compare(W, w, W_ref, w_ref)
+        changes_command = bool(comparison.restricting) and _changes_command(
+            robot, q, W, w, W_ref, w_ref)
+        problem = _row_problem(comparison, W, w, W_ref, w_ref, labels, len(walls), where,
+                               changes_command)
         if problem:
             return False, NOT_YET + " " + problem
 
@@ -322,6 +399,6 @@ def diagnose_third_wall(third_wall, constraint, walls, eta_d, two_wall_run):
                        "where the arm goes, so that the constraint has to act.")
     return True, (CORRECT + f" Your wall matters: in the two-wall run a joint frame goes "
                   f"{-closest_without:.3f} m beyond it. Your constraint holds its {n} rows "
-                  f"and the walls' {n * len(walls)} at {len(samples)} configurations of that "
+                  f"and the walls' {n * len(walls)} at all {len(run)} configurations of that "
                   "run, and restricts nothing else. Run the loop of section 8.1 with it to "
                   "see the arm take another way.")

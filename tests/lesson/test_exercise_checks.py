@@ -121,10 +121,13 @@ def test_joint_limits_accept_any_order_and_positive_factors():
 
 def test_joint_limits_accept_a_repeated_row_but_not_a_dropped_one():
     accepts(jl(np.vstack([W_JL, W_JL[3]]), np.append(W_JL_REF, W_JL_REF[3])))
-    # Row 0 is looser than the velocity row of joint 1 here: dropping it
-    # leaves the feasible set unchanged at this q, but not the formula.
-    assert LOWER[0] > JL["qdot_max"][0]
-    rejects(jl(W_JL[1:], W_JL_REF[1:]), "W has 27 rows", W_JL_REF)
+    # The check compares feasible sets at the given q (the statement says
+    # so): row 0 is looser than the velocity row of joint 1 here, so
+    # dropping it changes nothing; row 1 is the tighter one, and dropping it
+    # lets joint 2 run faster towards its limit.
+    assert LOWER[0] > JL["qdot_max"][0] and LOWER[1] < JL["qdot_max"][1]
+    accepts(jl(W_JL[1:], W_JL_REF[1:]))
+    rejects(jl(np.delete(W_JL, 1, 0), np.delete(W_JL_REF, 1)), "W has 27 rows", W_JL_REF)
     accepts(jl(np.vstack([W_JL_MIN, W_JL_MIN[0]]), np.append(W_JL_MIN_REF, W_JL_MIN_REF[0])))
 
 
@@ -155,7 +158,7 @@ def test_joint_limits_reject_a_speed_cap_that_the_limits_do_not_ask_for():
      "carry the gain eta_jl"),
     (W_JL, np.concatenate([LOWER / 2, UPPER / 2, JL["qdot_max"], JL["qdot_max"]]),
      "lack the gain eta_jl"),
-    (np.vstack([-I7, I7]), np.concatenate([LOWER, UPPER]), "the joint-position part only"),
+    (np.vstack([-I7, I7]), np.concatenate([LOWER, UPPER]), "the joint-position part, right"),
     (np.vstack([-I7, I7]), np.concatenate([np.maximum(LOWER, JL["qdot_max"]),
                                            np.maximum(UPPER, JL["qdot_max"])]),
      "the joint-position part only"),
@@ -250,22 +253,36 @@ def test_jacobian_predictions_depend_on_the_q_they_are_given():
     # Issue 15, item 5: the check reads the q it is given, never a global.
     # At q = 0 the arm is stretched along x, and B to E vanish too.
     accepts(ex.diagnose_jacobian_predictions(set("ABCDEF"), [], np.zeros(N)))
-    rejects(ex.diagnose_jacobian_predictions(ZERO, EQUAL, np.zeros(N)), "you predicted not zero")
+    rejects(ex.diagnose_jacobian_predictions(ZERO, EQUAL, np.zeros(N)),
+            "zero Jacobians are missing from zero")
 
 
 @pytest.mark.parametrize("zero, equal, expected", [
-    ({"A"}, [{"B", "C", "D", "E"}], "F (plane-to-point"),
-    ({"A", "F"}, [{"B", "C", "D", "E", "G"}], "B and G are in one group, but their Jacobians differ"),
-    ({"A", "F"}, [{"B", "D", "E"}], "B's Jacobian equals that of at least one letter"),
-    ({"A", "F", "C"}, [{"B", "D", "E"}], "C (point-to-point: the tip and the point 3k): you predicted zero"),
+    ({"A"}, [{"B", "C", "D", "E"}], "One zero Jacobian is missing from zero"),
+    ({"A", "F", "G"}, [{"B", "C", "D", "E"}], "One of the letters in zero has a Jacobian that is not zero"),
+    ({"A", "F"}, [{"B", "C", "D", "E", "G"}], "One of your groups holds Jacobians that are not all equal"),
+    ({"A", "F"}, [{"B", "D", "E"}], "a Jacobian left out of it equals those in it"),
+    ({"A", "F"}, [{"C", "D", "E"}], "a Jacobian left out of it equals those in it"),
+    ({"A", "F"}, [{"B", "C"}, {"D", "E"}], "Two of your groups are right as far as they go"),
+    ({"A", "F"}, [], "Some Jacobians that you left out of every group are equal"),
+    ({"A", "F", "C"}, [{"B", "D", "E"}], "One of the letters in zero has a Jacobian that is not zero"),
 ])
 def test_jacobian_predictions_diagnose(zero, equal, expected):
     rejects(predictions(zero, equal), expected)
 
 
-def test_jacobian_predictions_do_not_reveal_other_items():
-    correct, message = predictions({"A"}, [])
-    assert "F (" in message and "B" not in message.split("Hint")[0].replace("F (", "")
+@pytest.mark.parametrize("zero, equal", [
+    ({"A"}, []), ({"F"}, []), ({"A", "F"}, [{"B", "D", "E"}]), ({"A", "F"}, [{"C", "D", "E"}]),
+    ({"A", "F", "B"}, [{"C", "D", "E"}]), ({"A", "F"}, [{"B", "C", "D", "E", "G"}])])
+def test_jacobian_predictions_name_no_letter(zero, equal):
+    # Issue 24: naming the first wrong letter (or blaming B when C or E is
+    # left out) let a learner find the answer by flipping letters one at a
+    # time; the feedback names none, and no hint states an item's answer.
+    correct, message = predictions(zero, equal)
+    assert not correct
+    assert not any(f" {letter} " in f" {message} ".replace(",", " ").replace(".", " ")
+                   for letter in "ABCDEFG" if letter != "A"), message
+    assert "{" not in message
 
 
 def test_jacobian_predictions_bad_input():
@@ -301,7 +318,7 @@ def test_plane_normals_accept_the_ways_the_statement_names():
 @pytest.mark.parametrize("wall_a, wall_b, expected", [
     (i_ + 8 * E_, WALL_B, "wall_a is the right set of points, but its normal points away"),
     (-i_ + 8 * E_, WALL_B, "wall_a has the right normal line but lies on the other side"),
-    (WALL_A, -(i_ + j_) - 4 * E_, "the norm of its normal differs from 1 by 4.1e-01"),
+    (WALL_A, -(i_ + j_) - 4 * E_, "its normal has norm 1.41421, and DQ Robotics needs a unit normal"),
     (WALL_A, -(i_ + j_) * 0.7071 - 2.8284 * E_, "a DQ cannot be divided by a number"),
     (WALL_A, NORMAL_B - 4 * E_, "wall_b does not pass through the wall's points"),
     (WALL_A, -NORMAL_B + 2 * np.sqrt(2) * E_, "wall_b is the right set of points, but its normal"),
@@ -358,7 +375,17 @@ def test_approach_gain_accepts_within_the_stated_tolerance():
     for eta_d in (2, 2.0, 1.997, ETA_8 * 1.0099, ETA_8 * 0.9901):
         accepts(approach(eta_d))
     for eta_d in (ETA_8 * 1.0101, ETA_8_DISCRETE * 0.9899):
-        rejects(approach(eta_d), "more than 1 % away", ETA_8)
+        rejects(approach(eta_d), "outside both tolerances", ETA_8)
+
+
+def test_approach_gain_names_both_accepted_values():
+    # Issue 24: the check accepts 1 % around either value, so the feedback
+    # names both, the numbers once the answer is right.
+    correct, message = approach(ETA_8_DISCRETE)
+    assert correct and f"{ETA_8:.4f}" in message and f"{ETA_8_DISCRETE:.4f}" in message, message
+    correct, message = approach(1.5)
+    assert not correct and "continuous-time" in message and "discrete-time" in message
+    assert f"{ETA_8:.4f}" not in message and f"{ETA_8_DISCRETE:.4f}" not in message
 
 
 def test_approach_gain_feedback_reports_the_continuous_fraction():
@@ -465,7 +492,7 @@ def test_third_wall_checks_several_configurations():
 
     def rows_of_q0(robot, q):          # right at q(0) only
         return frozen_rows
-    rejects(third_wall(LEFT_WALL, rows_of_q0), "At two_wall_run[50],")
+    rejects(third_wall(LEFT_WALL, rows_of_q0), "At two_wall_run[1],")
 
 
 def test_third_wall_cannot_be_changed_by_the_learners_function():
