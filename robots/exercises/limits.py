@@ -37,6 +37,18 @@ def _block_names(n, in_order):
             for b in range(4)]
 
 
+def _holds_tighter_form(W, w, W_min, w_min, W_ref, w_ref):
+    """Every one of the 2n tighter rows, and otherwise only rows of the four
+    blocks (each up to a positive factor)."""
+    Wn, wn = rows.normalized(W, w)
+    Wt, wt = rows.normalized(W_min, w_min)
+    Wr, wr = rows.normalized(W_ref, w_ref)
+    if None in rows.match(Wn, wn, Wt, wt):
+        return False
+    return all(any(rows.same_row(a, b, a_ref, b_ref) for a_ref, b_ref in
+                   zip(np.vstack([Wt, Wr]), np.concatenate([wt, wr]))) for a, b in zip(Wn, wn))
+
+
 @exercise(LESSON, 2)
 def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max, margin=0.0):
     """W qdot <= w keeping q_minus + margin <= q <= q_plus - margin (through
@@ -62,10 +74,11 @@ def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max, margin=0.0
         return True, (CORRECT + f" Your rows hold the four blocks ({4 * n} rows), and nothing "
                       "that changes their feasible set: every joint stays within its position "
                       "limits, margin included, and its velocity limits.")
-    if not comparison.restricting and not comparison.loosening:
-        return True, (CORRECT + f" Your {W.shape[0]} rows have exactly the feasible set of "
-                      f"the four blocks ({4 * n} rows): where they differ from them, your "
-                      "rows imply the missing ones.")
+    W_min, w_min = tighter_rows(W_ref, w_ref)
+    if _holds_tighter_form(W, w, W_min, w_min, W_ref, w_ref):
+        return True, (CORRECT + f" Your rows take the tighter of the two bounds joint by "
+                      f"joint ({2 * n} rows): the same feasible set as the four blocks the "
+                      f"exercise asks for ({4 * n} rows), which need no minimum.")
     if not comparison.missing:          # every row, and more
         return False, (NOT_YET + " Your W and w hold every row of the four blocks, but "
                        f"row {comparison.restricting[0]} forbids velocities that the joint "

@@ -39,11 +39,12 @@ JL = dict(q=np.array([0.2, -0.4, 0.6, 0.0, -0.1, 0.3, 0.5]),
           q_minus=np.array([-1.0, -0.5, -0.8, -1.2, -0.3, -0.6, -0.9]),
           q_plus=np.array([1.2, 0.4, 0.9, 1.0, 0.3, 0.8, 1.1]),
           eta_jl=2.0,
-          qdot_max=np.array([1.0, 1.0, 1.5, 1.5, 2.0, 2.0, 2.5]))
+          qdot_max=np.array([1.0, 1.0, 1.5, 1.5, 2.0, 2.0, 2.5]),
+          margin=0.05)
 I7 = np.eye(N)
 W_JL = np.vstack([-I7, I7, -I7, I7])
-LOWER = -JL["eta_jl"] * (JL["q_minus"] - JL["q"])
-UPPER = JL["eta_jl"] * (JL["q_plus"] - JL["q"])
+LOWER = -JL["eta_jl"] * (JL["q_minus"] + JL["margin"] - JL["q"])     # the limits, a margin in
+UPPER = JL["eta_jl"] * (JL["q_plus"] - JL["margin"] - JL["q"])
 W_JL_REF = np.concatenate([LOWER, UPPER, JL["qdot_max"], JL["qdot_max"]])
 W_JL_MIN = np.vstack([-I7, I7])
 W_JL_MIN_REF = np.concatenate([np.minimum(LOWER, JL["qdot_max"]), np.minimum(UPPER, JL["qdot_max"])])

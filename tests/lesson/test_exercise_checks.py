@@ -121,13 +121,13 @@ def test_joint_limits_accept_any_order_and_positive_factors():
 
 def test_joint_limits_accept_a_repeated_row_but_not_a_dropped_one():
     accepts(jl(np.vstack([W_JL, W_JL[3]]), np.append(W_JL_REF, W_JL_REF[3])))
-    # The check compares feasible sets at the given q (the statement says
-    # so): row 0 is looser than the velocity row of joint 1 here, so
-    # dropping it changes nothing; row 1 is the tighter one, and dropping it
-    # lets joint 2 run faster towards its limit.
-    assert LOWER[0] > JL["qdot_max"][0] and LOWER[1] < JL["qdot_max"][1]
-    accepts(jl(W_JL[1:], W_JL_REF[1:]))
-    rejects(jl(np.delete(W_JL, 1, 0), np.delete(W_JL_REF, 1)), "W has 27 rows", W_JL_REF)
+    # Row 0 is looser than the velocity row of joint 1 here: dropping it
+    # leaves the feasible set unchanged at this q, but not the formula.
+    assert LOWER[0] > JL["qdot_max"][0]
+    rejects(jl(W_JL[1:], W_JL_REF[1:]), "W has 27 rows", W_JL_REF)
+    # Issue 24: both supersets of the tighter rows made of the blocks' rows pass.
+    accepts(jl(np.vstack([W_JL, W_JL_MIN]), np.concatenate([W_JL_REF, W_JL_MIN_REF])))
+    accepts(jl(np.vstack([W_JL_MIN, W_JL[2 * N:]]), np.concatenate([W_JL_MIN_REF, W_JL_REF[2 * N:]])))
     accepts(jl(np.vstack([W_JL_MIN, W_JL_MIN[0]]), np.append(W_JL_MIN_REF, W_JL_MIN_REF[0])))
 
 
@@ -163,9 +163,39 @@ def test_joint_limits_reject_a_speed_cap_that_the_limits_do_not_ask_for():
                                            np.maximum(UPPER, JL["qdot_max"])]),
      "the joint-position part only"),
     (-W_JL, W_JL_REF, "Every block of W has the opposite sign"),
+    (W_JL, np.concatenate([LOWER - 2 * 0.05, UPPER + 2 * 0.05, JL["qdot_max"], JL["qdot_max"]]),
+     "use the joint limits themselves"),
 ])
 def test_joint_limits_diagnose(W, w, expected):
     rejects(jl(W, w), expected, W_JL_REF)
+
+
+def test_joint_limits_give_a_wrong_position_block_its_own_message():
+    # Issue 24: 14 rows that are not the position blocks are judged as such.
+    rejects(jl(np.vstack([-I7, I7]), np.concatenate([-LOWER, UPPER])), "flips the bound too")
+    rejects(jl(np.vstack([-I7, I7]), np.concatenate([-LOWER, UPPER])),
+            "the joint-position part only")
+
+
+def test_joint_limits_answer_fast_with_a_message_for_thousands_of_rows():
+    # Issue 24: 3000 random rows kept the check busy for 51 s.
+    rng = np.random.default_rng(3)
+    rejects(jl(rng.random((3000, N)), rng.random(3000)), "entries")
+    rejects(jl(rng.random((101, N)), rng.random(101)), "reads up to 100")
+
+
+def test_every_check_refuses_complex_and_raising_input():
+    class Raising:
+        def __array__(self, *args, **kwargs):
+            raise RuntimeError("no array for you")
+    rejects(qp(H_REF + 1e-3j, F_REF), "complex")
+    rejects(jl(W_JL + 0j, W_JL_REF), "complex")
+    rejects(vfi(Raising(), W_VFI_REF), "numpy cannot read")
+    rejects(padded(ROW_REF * (1 + 0j), BOUND_REF), "complex")
+    rejects(third_wall(LEFT_WALL, lambda robot, q: (Raising(), np.zeros(21))),
+            "numpy cannot read")
+    rejects(third_wall(LEFT_WALL, lambda robot, q: (np.zeros((21, 3)), Raising())),
+            "pad joint-frame Jacobians")
 
 
 def test_joint_limits_point_to_the_first_wrong_entry():

@@ -428,6 +428,18 @@ def _cap(cap):
                                      np.concatenate([w, cap * np.ones(2 * N)])))
 
 
+class Hostile:
+    """An object that breaks whatever numpy or Python does with it."""
+    def __array__(self, *args, **kwargs):
+        raise RuntimeError("no array for you")
+
+    def __iter__(self):
+        raise RuntimeError("no iteration either")
+
+    def __float__(self):
+        raise RuntimeError("nor a float")
+
+
 NEW = np.arange(2, 3 * N, 3)        # the new wall's rows, one per frame
 THIRD_WALL_MUTATIONS = {
     "the old walls with a speed cap": lambda e: (lambda robot, q: (
@@ -449,6 +461,13 @@ THIRD_WALL_MUTATIONS = {
     "a transpose": _changed(lambda W, w, e: (W.T, w)),
     "the rows of q(0) at every q": lambda e: (lambda robot, q: wall_rows(two_wall_run()[0],
                                                                          ALL_WALLS)),
+    # Issue 24: a cap that restricts qdot at 18 configurations of the run,
+    # none of the nine a coarser check sampled, and the right rows with
+    # bounds clamped at zero (the wall is crossed between those samples).
+    "a cap that binds between samples": _cap(50.0),
+    "bounds clamped at zero": _changed(lambda W, w, e: (W, np.maximum(w, 0.0))),
+    "a complex W": _changed(lambda W, w, e: (W + 1e-3j, w)),
+    "a W whose __array__ raises": lambda e: (lambda robot, q: (Hostile(), wall_rows(q, ALL_WALLS)[1])),
     "end-effector rows only": lambda e: (lambda robot, q: (
         wall_rows(q, ALL_WALLS)[0][-3:], wall_rows(q, ALL_WALLS)[1][-3:])),
 }
@@ -464,24 +483,13 @@ def test_third_wall_rejects_every_mutation(name, frame):
 
 # --- junk in place of every answer ------------------------------------------------
 
-class Hostile:
-    """An object that breaks whatever numpy or Python does with it."""
-    def __array__(self, *args, **kwargs):
-        raise RuntimeError("no array for you")
-
-    def __iter__(self):
-        raise RuntimeError("no iteration either")
-
-    def __float__(self):
-        raise RuntimeError("nor a float")
-
-
 JUNK = st.one_of(
     st.none(), st.just(Ellipsis), st.booleans(), st.integers(-10**6, 10**6),
     st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=5),
     st.lists(st.one_of(st.floats(), st.text(max_size=2)), max_size=4),
     st.just(np.full((3, 3), np.nan)), st.just(np.zeros((0, 7))), st.just(np.ones((2, 2, 2))),
     st.just(np.array(["a", "b"])), st.just({"W": 1}), st.just(Hostile()), st.just(1j),
+    st.just(H_REF + 1e-3j), st.just(np.random.default_rng(0).random((3000, N))),
     st.just(DQ([1, 2, 3, 4])), st.just(lambda *args: None), st.just(lambda *args: 1 / 0),
 )
 
