@@ -121,10 +121,13 @@ def test_joint_limits_accept_any_order_and_positive_factors():
 
 def test_joint_limits_accept_a_repeated_row_but_not_a_dropped_one():
     accepts(jl(np.vstack([W_JL, W_JL[3]]), np.append(W_JL_REF, W_JL_REF[3])))
-    # Row 0 is looser than the velocity row of joint 1 here: dropping it
-    # leaves the feasible set unchanged at this q, but not the formula.
-    assert LOWER[0] > JL["qdot_max"][0]
-    rejects(jl(W_JL[1:], W_JL_REF[1:]), "W has 27 rows", W_JL_REF)
+    # Row 0 is looser than the velocity row of joint 1 here: without it the
+    # rows still hold every tighter row, beside rows of the blocks (the form
+    # the statement accepts, issue 24); row 1 is the tighter one, and
+    # dropping it lets joint 2 run faster towards its limit.
+    assert LOWER[0] > JL["qdot_max"][0] and LOWER[1] < JL["qdot_max"][1]
+    accepts(jl(W_JL[1:], W_JL_REF[1:]))
+    rejects(jl(np.delete(W_JL, 1, 0), np.delete(W_JL_REF, 1)), "W has 27 rows", W_JL_REF)
     # Issue 24: both supersets of the tighter rows made of the blocks' rows pass.
     accepts(jl(np.vstack([W_JL, W_JL_MIN]), np.concatenate([W_JL_REF, W_JL_MIN_REF])))
     accepts(jl(np.vstack([W_JL_MIN, W_JL[2 * N:]]), np.concatenate([W_JL_MIN_REF, W_JL_REF[2 * N:]])))
