@@ -23,7 +23,7 @@ rows only if they change nothing), :mod:`~robots.exercises.registry`
 records every check under its chapter and number, and one module per topic
 holds the checks:
 :mod:`~robots.exercises.qp` (exercise 1 of the lesson),
-:mod:`~robots.exercises.limits` (2, 3), :mod:`~robots.exercises.vfi` (4, 8),
+:mod:`~robots.exercises.limits` (2, 3), :mod:`~robots.exercises.vfi` (4, 8, 10),
 :mod:`~robots.exercises.jacobians` (5) and :mod:`~robots.exercises.walls`
 (6, 7, 9); the chapter "Going further" has its own,
 :mod:`~robots.exercises.going_further` (its exercises 10 to 13).

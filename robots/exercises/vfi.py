@@ -1,6 +1,6 @@
-"""Exercises 4 and 8 of the lesson: vector-field inequality rows with
-squared distances (section 6), and the gain eta_d from an approach time
-(section 8.1)."""
+"""Exercises 4, 8 and 10 of the lesson: vector-field inequality rows with
+squared distances (section 6), the gain eta_d from an approach time
+(section 8.1), and a keep-out row for the shaft's line (section 8.2)."""
 from math import log
 
 import numpy as np
@@ -148,3 +148,90 @@ def diagnose_approach_gain(eta_d, approach_time, fraction_left, tau):
     return False, (NOT_YET + f" With your eta_d, e^(-eta_d T) leaves {left_with_yours:.1%} "
                    f"of the distance after {T:g} s, at the fastest allowed approach; "
                    f"{accepted}. Hint: {hint}")
+
+
+def shaft_keep_out_row(robot, q, point, safe_distance, eta_d, direction=None):
+    """The row (-J_D, eta_d (D - d_safe^2)) keeping the line of the
+    effector's x axis (the shaft of section 8.2; `direction` another axis)
+    at least safe_distance from `point`: a restricted zone, squared
+    line-to-point distance."""
+    from dqrobotics import E_, Ad, cross, i_, rotation, translation
+    from dqrobotics.robot_modeling import DQ_Kinematics
+    from dqrobotics.utils import DQ_Geometry
+
+    direction = i_ if direction is None else direction
+    x = robot.fkm(q)
+    l = Ad(rotation(x), direction)
+    line = l + E_ * cross(translation(x), l)
+    Jl = DQ_Kinematics.line_jacobian(robot.pose_jacobian(q), x, direction)
+    D = DQ_Geometry.point_to_line_squared_distance(point, line)
+    J_D = DQ_Kinematics.line_to_point_distance_jacobian(Jl, line, point).reshape(-1)
+    return -J_D, eta_d * (D - safe_distance**2), D
+
+
+@exercise(LESSON, 10)
+def diagnose_shaft_keep_out(W_row, w_entry, robot, q, point, safe_distance, eta_d):
+    """The row (W_row, w_entry) that keeps the shaft's line (the x axis of
+    robot's effector, as in section 8.2) at least safe_distance from `point`
+    at q: a restricted zone with the squared line-to-point distance, the row
+    -J_D qdot <= eta_d (D - d_safe^2), or a positive multiple of both."""
+    from dqrobotics import DQ, k_
+
+    answered(W_row, w_entry)
+    if not isinstance(point, DQ):
+        raise BadInput("point must be the DQ of the exercise's cell; keep the given values.")
+    q = array(q, "q", (7,))
+    r, eta_d = number(safe_distance, "safe_distance"), number(eta_d, "eta_d")
+    W_ref, w_ref, D = shaft_keep_out_row(robot, q, point, r, eta_d)
+    n = len(W_ref)
+    W_row = array(W_row, "W_row")
+    if W_row.shape not in ((n,), (1, n)):
+        raise BadInput(f"W_row must hold n = {n} entries (shape ({n},) or (1, {n})); yours "
+                       f"has shape {W_row.shape}: the distance Jacobian is 1 x n.")
+    W_row = W_row.reshape(-1)
+    w_entry = array(w_entry, "w_entry")
+    if w_entry.size != 1:
+        raise BadInput(f"w_entry is one number (the row's bound); yours has shape "
+                       f"{w_entry.shape}.")
+    w_entry = float(w_entry.reshape(-1)[0])
+    # A positive factor on both sides is the same constraint: take it out.
+    norm_ref = W_ref @ W_ref
+    factor = (W_row @ W_ref) / norm_ref if norm_ref > 0 else 0.0
+    factor = abs(factor) if factor != 0 and close(W_row / factor, W_ref) else 1.0
+    W_row, w_entry = W_row / factor, w_entry / factor
+
+    def near(a, b):
+        return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+    problems = []
+    if not close(W_row, W_ref):
+        if close(W_row, -W_ref):
+            problems.append("W_row has the sign of a safe zone (section 8.2's entry sphere, "
+                            "+J_D). Keeping the line away from a point is a restricted "
+                            "zone, D_tilde = D - D_safe, whose row is -J_D qdot <= eta_d "
+                            "D_tilde.")
+        elif any(close(W_row, sign * shaft_keep_out_row(robot, q, point, r, eta_d, k_)[0])
+                 for sign in (1, -1)):
+            problems.append("W_row is the row of the line along z of the tip frame: the "
+                            "shaft lies along its x axis, line_jacobian(Jx, x, i_).")
+        else:
+            index = first_difference(W_row, W_ref)[0]
+            problems.append(f"W_row[{index}] is the first wrong entry: the row is minus "
+                            "the line-to-point distance Jacobian of the shaft's line.")
+    if not near(w_entry, w_ref):
+        if near(w_entry, -w_ref):
+            problems.append("w_entry has the wrong sign: D_tilde = D - D_safe is positive "
+                            "while the line is farther than d_safe from the point.")
+        elif near(w_entry, eta_d * (D - r)):
+            problems.append("w_entry: you used d_safe where D_safe = d_safe^2 is meant; "
+                            "with squared distances both sides are squared.")
+        elif near(w_entry, eta_d * (np.sqrt(D) - r)):
+            problems.append("w_entry uses the distance itself; the row's Jacobian is that of "
+                            "the squared distance D, so its bound is eta_d (D - d_safe^2).")
+        elif eta_d != 1 and near(w_entry, w_ref / eta_d):
+            problems.append("w_entry lacks the gain eta_d.")
+        else:
+            problems.append("w_entry is wrong: it is eta_d times D_tilde = D - D_safe, with "
+                            "D the squared distance from the point to the shaft's line.")
+    return verdict(problems, "This row keeps the shaft's line out of the ball around the "
+                   "point: the restricted-zone twin of the entry sphere's row.")

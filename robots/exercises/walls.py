@@ -74,9 +74,10 @@ def diagnose_plane_normals(wall_a, wall_b):
 
 
 
-def wall_row(robot, q, frame, wall, eta_d, pad_front=False):
-    """The row (-J_d, eta_d d) of the wall constraint for the joint frame
-    robot.fkm(q, frame) and `wall` (d_safe = 0): the frame's pose Jacobian
+def wall_row(robot, q, frame, wall, eta_d, pad_front=False, d_safe=0.0):
+    """The row (-J_d, eta_d (d - d_safe)) of the wall constraint for the joint
+    frame robot.fkm(q, frame) and `wall` (a restricted zone d_safe beyond the
+    wall's own side; section 8.1 has d_safe = 0): the frame's pose Jacobian
     padded with zeros to n columns, on the right (the joints beyond the
     frame), or on the left with pad_front (a mistake the check recognizes)."""
     n = robot.get_dim_configuration_space()
@@ -87,18 +88,21 @@ def wall_row(robot, q, frame, wall, eta_d, pad_front=False):
     t_i = translation(x_i)
     Jt_i = DQ_Kinematics.translation_jacobian(J_i, x_i)
     J_d = DQ_Kinematics.point_to_plane_distance_jacobian(Jt_i, t_i, wall).reshape(-1)
-    return -J_d, eta_d * DQ_Geometry.point_to_plane_distance(t_i, wall)
+    return -J_d, eta_d * (DQ_Geometry.point_to_plane_distance(t_i, wall) - d_safe)
 
 
 @exercise(LESSON, 7)
-def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d):
+def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d, d_safe=0.0):
     """The row (W_row, w_entry) of the wall constraint for the joint frame
-    robot.fkm(q, frame) and `wall` (a restricted zone, d_safe = 0), or a
-    positive multiple of both (the same constraint). W_row 1-D or 1 x n,
-    w_entry a number or a one-entry array."""
+    robot.fkm(q, frame) and `wall`, keeping the frame at least d_safe from
+    the wall (a restricted zone: d_tilde = d - d_safe), or a positive
+    multiple of both (the same constraint). W_row 1-D or 1 x n, w_entry a
+    number or a one-entry array."""
     answered(W_row, w_entry)
     n = robot.get_dim_configuration_space()
-    W_ref, w_ref = wall_row(robot, q, frame, wall, eta_d)
+    eta_d, d_safe = number(eta_d, "eta_d"), number(d_safe, "d_safe")
+    W_ref, w_ref = wall_row(robot, q, frame, wall, eta_d, d_safe=d_safe)
+    d = w_ref / eta_d + d_safe if eta_d else 0.0     # the frame's distance to the wall
     W_row = array(W_row, "W_row")
     if W_row.size == frame + 1:
         raise BadInput(f"W_row has {frame + 1} entries: pose_jacobian(q, {frame}) has "
@@ -152,11 +156,21 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d):
         if abs(w_entry + w_ref) <= 1e-9 * max(1.0, abs(w_ref)):
             problems.append("w_entry has the wrong sign: the frame is on the allowed side, "
                             "so its distance is positive.")
+        elif d_safe != 0 and abs(w_entry - eta_d * d) <= 1e-9 * max(1.0, abs(w_ref)):
+            problems.append("w_entry leaves out the margin: the frame must stay d_safe from "
+                            "the wall, so the distance that must not vanish is "
+                            "d_tilde = d - d_safe (section 6), and the bound is eta_d d_tilde.")
+        elif d_safe != 0 and abs(w_entry - eta_d * (d + d_safe)) <= 1e-9 * max(1.0, abs(w_ref)):
+            problems.append("w_entry adds the margin: for a restricted zone d_tilde = d - d_safe "
+                            "is what is left before the frame is too close.")
+        elif d_safe != 0 and abs(w_entry - (eta_d * d - d_safe)) <= 1e-9 * max(1.0, abs(w_ref)):
+            problems.append("w_entry: the gain multiplies the whole of d_tilde = d - d_safe, "
+                            "margin included.")
         elif eta_d != 1 and abs(w_entry - w_ref / eta_d) <= 1e-9 * max(1.0, abs(w_ref)):
             problems.append("w_entry lacks the gain eta_d.")
         else:
-            problems.append("w_entry is wrong: it is eta_d times the frame's distance to "
-                            "the wall.")
+            problems.append("w_entry is wrong: it is eta_d times d_tilde, the frame's "
+                            "distance to the wall minus the margin d_safe.")
     scaled = "" if abs(factor - 1) < 1e-9 else ", times a positive factor (the same constraint)"
     return verdict(problems, "This is the row that wall_constraint builds for this frame "
                    f"and wall{scaled}.")

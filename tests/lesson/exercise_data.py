@@ -101,10 +101,10 @@ WALL_B = NORMAL_B - 2 * np.sqrt(2) * E_
 WALL_Q0 = 0.01 * np.ones(N)
 PI_TOP = -j_ - 2 * E_
 PI_BOTTOM = j_ - 2 * E_
-FRAME, ETA_7 = 2, 2.0
+FRAME, ETA_7, D_SAFE_7 = 2, 2.0, 0.3
 
 
-def frame_row(frame, pad_front=False, q=WALL_Q0, wall=PI_BOTTOM, eta_d=ETA_7):
+def frame_row(frame, pad_front=False, q=WALL_Q0, wall=PI_BOTTOM, eta_d=ETA_7, d_safe=0.0):
     """The wall row of joint frame `frame`, built here (not by the package)."""
     x_i = ROBOT.fkm(q, frame)
     J_i = np.zeros((8, N))
@@ -113,14 +113,15 @@ def frame_row(frame, pad_front=False, q=WALL_Q0, wall=PI_BOTTOM, eta_d=ETA_7):
     t_i = translation(x_i)
     Jt_i = DQ_Kinematics.translation_jacobian(J_i, x_i)
     J_d = DQ_Kinematics.point_to_plane_distance_jacobian(Jt_i, t_i, wall)
-    return -J_d, eta_d * DQ_Geometry.point_to_plane_distance(t_i, wall)
+    return -J_d, eta_d * (DQ_Geometry.point_to_plane_distance(t_i, wall) - d_safe)
 
 
-ROW_REF, BOUND_REF = frame_row(FRAME)
+ROW_REF, BOUND_REF = frame_row(FRAME, d_safe=D_SAFE_7)
 
 
 def padded(W_row, w_entry):
-    return ex.diagnose_padded_row(W_row, w_entry, ROBOT, WALL_Q0, FRAME, PI_BOTTOM, ETA_7)
+    return ex.diagnose_padded_row(W_row, w_entry, ROBOT, WALL_Q0, FRAME, PI_BOTTOM, ETA_7,
+                                  D_SAFE_7)
 
 
 # --- Exercise 8 ----------------------------------------------------------------
@@ -177,3 +178,31 @@ def third_wall(wall, constraint):
 def frame_distances(q, wall):
     return np.array([DQ_Geometry.point_to_plane_distance(translation(ROBOT.fkm(q, i)), wall)
                      for i in range(N)])
+
+
+# --- Exercise 10 ---------------------------------------------------------------
+
+SHAFT_ROBOT = SevenDofPlanarRobotDH.kinematics()
+SHAFT_ROBOT.set_effector(1 + 0.5 * E_ * (2 * i_))
+SPHERE_Q0 = (np.pi / 8) * np.ones(N)
+NERVE, NERVE_SAFE, ETA_10 = 5.5 * j_, 0.3, 1.0
+
+
+def shaft_line_row(robot=SHAFT_ROBOT, direction=i_, q=SPHERE_Q0):
+    """The keep-out row of the shaft's line and the nerve, built here, and D."""
+    from dqrobotics import Ad, cross, rotation
+    x = robot.fkm(q)
+    l = Ad(rotation(x), direction)
+    line = l + E_ * cross(translation(x), l)
+    Jl = DQ_Kinematics.line_jacobian(robot.pose_jacobian(q), x, direction)
+    D = DQ_Geometry.point_to_line_squared_distance(NERVE, line)
+    J_D = DQ_Kinematics.line_to_point_distance_jacobian(Jl, line, NERVE).reshape(-1)
+    return -J_D, ETA_10 * (D - NERVE_SAFE**2), D
+
+
+SHAFT_ROW_REF, SHAFT_BOUND_REF, SHAFT_D = shaft_line_row()
+
+
+def keep_out(W_row, w_entry):
+    return ex.diagnose_shaft_keep_out(W_row, w_entry, SHAFT_ROBOT, SPHERE_Q0, NERVE,
+                                      NERVE_SAFE, ETA_10)

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from dqrobotics import E_, i_, j_, k_, normalize, vec4
 
-from exercise_data import (BOUND_REF, EQUAL, ETA, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_D, ETA_JL,
+from exercise_data import (D_SAFE_7, PI_TOP, ETA_10, NERVE_SAFE, SHAFT_BOUND_REF, SHAFT_D,
+                           SHAFT_ROW_REF, keep_out, shaft_line_row, BOUND_REF, EQUAL, ETA, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_D, ETA_JL,
                            ETA_MAX_REF, F_REF, FRAME, GAP, GAP_REF, H_REF, I7, J, J_A, J_O, JL,
                            LAM, LEFT, LEFT_WALL, LOWER, N, NORMAL_B, Q_SECTION_7, ROBOT, ROW_REF,
                            T_APPROACH, TAU, UPPER, W_JL, W_JL_MIN, W_JL_MIN_REF, W_JL_REF, W_VFI,
@@ -43,6 +44,7 @@ UNANSWERED = {
     ex.diagnose_padded_row: (..., ..., ROBOT, np.zeros(N), 2, j_ - 2 * E_, 1.0),
     ex.diagnose_approach_gain: (..., 1.5, 0.05, 0.01),
     ex.diagnose_third_wall: (..., ..., (), 1.0, np.zeros((2, N))),
+    ex.diagnose_shaft_keep_out: (..., ..., None, None, None, 0.3, 1.0),
 }
 
 
@@ -382,6 +384,11 @@ def test_padded_row_accepts_a_positive_factor_on_both_sides():
 @pytest.mark.parametrize("W_row, w_entry, expected", [
     (-ROW_REF, BOUND_REF, "W_row has the wrong sign"),
     (frame_row(FRAME, pad_front=True)[0], BOUND_REF, "padded on the wrong side"),
+    # Issue 24: the top wall's row is not "the wrong sign" (flipped as told,
+    # its bound would still be the top wall's).
+    (*frame_row(FRAME, wall=PI_TOP, d_safe=D_SAFE_7), "did you take the other wall?"),
+    (*frame_row(FRAME), "w_entry leaves out the margin"),
+    (ROW_REF, BOUND_REF + 2 * ETA_7 * D_SAFE_7, "w_entry adds the margin"),
     (frame_row(FRAME + 1)[0], BOUND_REF, "belongs to the next frame"),
     (frame_row(N - 1)[0], BOUND_REF, "the end effector's row"),
     (ROW_REF, -BOUND_REF, "w_entry has the wrong sign"),
@@ -575,3 +582,25 @@ def test_third_wall_bad_returns():
     rejects(third_wall(j_ + k_, three_walls), "third_wall is not a plane")
     rejects(ex.diagnose_third_wall(LEFT_WALL, three_walls, WALLS, ETA_D, np.zeros(N)),
             "two_wall_run must be the configurations of the two-wall run")
+
+
+# --- Exercise 10 -------------------------------------------------------------
+
+def test_shaft_keep_out_accepts_the_reference_and_positive_factors():
+    # The shaft's line starts on the allowed side, so the row's bound is positive.
+    assert np.sqrt(SHAFT_D) > NERVE_SAFE and SHAFT_BOUND_REF > 0
+    accepts(keep_out(SHAFT_ROW_REF, SHAFT_BOUND_REF))
+    accepts(keep_out((3 * SHAFT_ROW_REF)[None, :].tolist(), np.array([3 * SHAFT_BOUND_REF])))
+
+
+@pytest.mark.parametrize("W_row, w_entry, expected", [
+    (-SHAFT_ROW_REF, -SHAFT_BOUND_REF, "the sign of a safe zone"),
+    (SHAFT_ROW_REF, ETA_10 * (SHAFT_D - NERVE_SAFE), "you used d_safe where D_safe"),
+    (SHAFT_ROW_REF, ETA_10 * (np.sqrt(SHAFT_D) - NERVE_SAFE), "uses the distance itself"),
+    (SHAFT_ROW_REF, -SHAFT_BOUND_REF, "w_entry has the wrong sign"),
+    (shaft_line_row(direction=k_)[0], SHAFT_BOUND_REF, "the line along z of the tip frame"),
+    (SHAFT_ROW_REF[:5], SHAFT_BOUND_REF, "must hold n = 7 entries"),
+    (SHAFT_ROW_REF + 1j, SHAFT_BOUND_REF, "complex"),
+])
+def test_shaft_keep_out_diagnoses(W_row, w_entry, expected):
+    rejects(keep_out(W_row, w_entry), expected, SHAFT_ROW_REF, SHAFT_BOUND_REF)

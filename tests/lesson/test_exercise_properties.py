@@ -24,12 +24,12 @@ from dqrobotics import DQ, E_, Ad, i_, j_, k_, normalize, rotation, vec4
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from exercise_data import (BOUND_REF, EQUAL, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_JL, ETA_MAX_REF,
+from exercise_data import (BOUND_REF, D_SAFE_7, SHAFT_BOUND_REF, SHAFT_ROW_REF, EQUAL, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_JL, ETA_MAX_REF,
                            F_REF, FRAME, GAP, GAP_REF, H_REF, I7, J, JL, LAM, LEFT, LEFT_WALL, N,
                            PI_TOP, ROW_REF, T_APPROACH, TAU, VFI, W_JL, W_JL_MIN, W_JL_MIN_REF,
                            W_JL_REF, W_VFI, W_VFI_REF, WALL_A, WALL_B, WALLS, X_TILDE, ZERO,
                            approach, frame_row, gain, jl, padded, predictions, qp,
-                           third_wall, two_wall_run, vfi, wall_rows)
+                           third_wall, two_wall_run, vfi, wall_rows, keep_out, shaft_line_row)
 from verdicts import PROFILE, fails_without_the_answer, passes, perturbation
 
 from robots import exercises as ex
@@ -346,6 +346,9 @@ ROW_MUTATIONS = {
     "the previous frame": lambda e: frame_row(FRAME - 1),
     "the end effector": lambda e: frame_row(N - 1),
     "the top wall": lambda e: frame_row(FRAME, wall=PI_TOP),
+    "the top wall, its margin": lambda e: frame_row(FRAME, wall=PI_TOP, d_safe=D_SAFE_7),
+    "no margin": lambda e: frame_row(FRAME),
+    "the margin added": lambda e: (ROW_REF, BOUND_REF + 2 * ETA_7 * D_SAFE_7),
     "a factor on the row only": lambda e: (e["factor"] * ROW_REF, BOUND_REF),
     "an entry changed": lambda e: (ROW_REF + e["delta"] * np.eye(N)[e["column"]], BOUND_REF),
     "a column": lambda e: (ROW_REF.reshape(-1, 1), BOUND_REF),
@@ -481,6 +484,40 @@ def test_third_wall_rejects_every_mutation(name, frame):
     fails_without_the_answer(third_wall(LEFT_WALL, constraint), *references)
 
 
+# --- Exercise 10 ------------------------------------------------------------------
+
+@PROFILE
+@given(factor=st.one_of(st.just(1.0), st.floats(0.1, 10)),
+       row=st.sampled_from(["1-D", "1 x n", "list"]), bound=st.sampled_from(["float", "array"]))
+def test_shaft_keep_out_accepts_every_form(factor, row, bound):
+    W_row = factor * SHAFT_ROW_REF
+    W_row = {"1-D": W_row, "1 x n": W_row[None, :], "list": W_row.tolist()}[row]
+    w_entry = factor * SHAFT_BOUND_REF
+    passes(keep_out(W_row, w_entry if bound == "float" else np.array([w_entry])))
+
+
+KEEP_OUT_MUTATIONS = {
+    "the safe zone's row": lambda e: (-SHAFT_ROW_REF, -SHAFT_BOUND_REF),
+    "a W sign": lambda e: (-SHAFT_ROW_REF, SHAFT_BOUND_REF),
+    "a bound sign": lambda e: (SHAFT_ROW_REF, -SHAFT_BOUND_REF),
+    "the line along z": lambda e: shaft_line_row(direction=k_)[:2],
+    "one entry changed": lambda e: (SHAFT_ROW_REF + e["delta"] * np.eye(N)[e["column"]],
+                                    SHAFT_BOUND_REF),
+    "the bound changed": lambda e: (SHAFT_ROW_REF, SHAFT_BOUND_REF + e["delta"]),
+    "different factors": lambda e: (2 * SHAFT_ROW_REF, SHAFT_BOUND_REF),
+    "a complex row": lambda e: (SHAFT_ROW_REF + 1e-3j, SHAFT_BOUND_REF),
+    "a raising row": lambda e: (Hostile(), SHAFT_BOUND_REF),
+}
+
+
+@PROFILE
+@given(name=st.sampled_from(sorted(KEEP_OUT_MUTATIONS)), column=st.integers(0, N - 1),
+       delta=perturbation())
+def test_shaft_keep_out_rejects_every_mutation(name, column, delta):
+    W_row, w_entry = KEEP_OUT_MUTATIONS[name]({"column": column, "delta": delta})
+    fails_without_the_answer(keep_out(W_row, w_entry), SHAFT_ROW_REF, SHAFT_BOUND_REF)
+
+
 # --- junk in place of every answer ------------------------------------------------
 
 JUNK = st.one_of(
@@ -503,6 +540,7 @@ ANSWERS = {   # each check with its valid data, and which arguments are the answ
     "padded_row": (lambda a, b: padded(a, b)),
     "approach_gain": (lambda a, b: approach(a)),
     "third_wall": (lambda a, b: third_wall(a, b)),
+    "shaft_keep_out": (lambda a, b: keep_out(a, b)),
 }
 REFERENCES = {
     "qp_objective": (H_REF, F_REF), "joint_limits": (W_JL, W_JL_REF),
@@ -510,6 +548,7 @@ REFERENCES = {
     "jacobian_predictions": (ZERO, EQUAL), "plane_normals": (WALL_A, WALL_B),
     "padded_row": (ROW_REF, BOUND_REF), "approach_gain": (ETA_8, None),
     "third_wall": (LEFT_WALL, lambda robot, q: wall_rows(q, ALL_WALLS)),
+    "shaft_keep_out": (SHAFT_ROW_REF, SHAFT_BOUND_REF),
 }
 
 
