@@ -558,7 +558,7 @@ def target_distance(robot, q):
 
 
 def test_limit_sweep_up_to_tau_eta_one_keeps_the_limits_and_reaches_them_sooner(lesson):
-    """s5-15: up to tau eta_JL = 1 the curve never rises above the
+    """s5-22: up to tau eta_JL = 1 the curve never rises above the
     line; at 0.01 it is still rising at 4 s (1.5251 m); from 0.1 on it reaches
     the line within the first second and the run ends 1.4697 m from the target."""
     robot = SevenDofPlanarRobotDH.kinematics()
@@ -585,9 +585,9 @@ def test_limit_sweep_up_to_tau_eta_one_keeps_the_limits_and_reaches_them_sooner(
 
 
 def test_limit_sweep_above_one_overshoots_the_limits(lesson):
-    """s5-15: at 1.5 and 1.9 joints overshoot their limits, by up
+    """s5-22: at 1.5 and 1.9 joints overshoot their limits, by up
     to 0.0076 and 0.0114 rad, at 39 and 162 of the 401 samples; the 1.5 run is
-    the what-if's (s5-23) on its first second."""
+    the what-if's (s5-18) on its first second."""
     runs = sweep_runs(lesson, "limit_sweep_q", (0.01, 0.1, 0.5, 1.0, 1.5, 1.9))
     np.testing.assert_allclose(runs[1.5][:101], lesson["fast_limit_q"], atol=1e-12)
     for product, worst, count in ((1.5, 0.0076, 39), (1.9, 0.0114, 162)):
@@ -597,7 +597,7 @@ def test_limit_sweep_above_one_overshoots_the_limits(lesson):
 
 
 def test_damping_sweep_trades_the_first_steps_for_the_last_centimetres(lesson):
-    """s5-25: the smaller lambda^2, the nearer the tip ends
+    """s4-08: the smaller lambda^2, the nearer the tip ends
     (0.0001 m at 0.001, 0.0236 m at 1, 0.1208 m at 10) and the faster the
     joints turn (266.9 rad/s in the first steps at 0.001, 11.4 at 1, 3.3 at
     10); at 0.001 joint 1 ends at -4.710 rad, the long way round."""
