@@ -10,10 +10,10 @@ one must fail, and no message may contain the reference answer. Last, junk
 of every type in place of each answer must get a message, never an
 exception.
 
-The profile below fixes the number of examples (100 per test, 30 for
-exercise 9, whose every example calls the learner's function at nine
-configurations) and derandomizes them, so a run is reproducible and bounded:
-about 16 s of CPU time on the 2-core machine. `pytest
+The profile below fixes the number of examples (100 per test, 8 for
+exercise 9, whose every right answer is called at all 401 configurations of
+the two-wall run) and derandomizes them, so a run is reproducible and
+bounded. `pytest
 --hypothesis-show-statistics` prints how many forms and mutations each test
 generated; a strategy with fewer distinct values stops when it has tried
 them all.
@@ -34,8 +34,9 @@ from verdicts import PROFILE, fails_without_the_answer, passes, perturbation
 
 from robots import exercises as ex
 
-# Exercise 9 calls the learner's function at nine configurations per example.
-SLOW = settings(PROFILE, max_examples=30)
+# Exercise 9 calls the learner's function at all 401 configurations of the run
+# for a right answer: fewer examples, each covering the whole run.
+SLOW = settings(PROFILE, max_examples=8)
 
 
 # --- forms shared by the checks -----------------------------------------------
@@ -133,9 +134,14 @@ def test_joint_limits_accept_every_form(data, tighter):
     passes(jl(*data.draw(same_constraint(W, w))))
 
 
+# The rows that are the tighter bound of their joint and side. Dropping one of
+# the others leaves every tighter row beside rows of the blocks, a form the
+# statement accepts (issue 24); dropping one of these lets a joint move faster.
+TIGHT = [i for i in range(4 * N) if W_JL_REF[i] == W_JL_MIN_REF[(i // N) % 2 * N + i % N]]
 JL_MUTATIONS = {
     **row_mutations(W_JL, W_JL_REF),
-    "a dropped row": lambda e: (np.delete(W_JL, e["row"], 0), np.delete(W_JL_REF, e["row"])),
+    "a dropped row": lambda e: (np.delete(W_JL, TIGHT[e["row"] % len(TIGHT)], 0),
+                                np.delete(W_JL_REF, TIGHT[e["row"] % len(TIGHT)])),
     "a transpose": lambda e: (W_JL.T, W_JL_REF),
     "position rows without eta_jl": lambda e: (W_JL, np.concatenate(
         [W_JL_REF[:2 * N] / ETA_JL_2, W_JL_REF[2 * N:]])),
@@ -156,6 +162,11 @@ ETA_JL_2 = JL["eta_jl"]
 @given(name=st.sampled_from(sorted(JL_MUTATIONS)), row=st.integers(0, 4 * N - 1),
        joint=st.integers(0, N - 1), delta=perturbation(), data=st.data())
 def test_joint_limits_reject_every_mutation(name, row, joint, delta, data):
+    if name == "a W row's sign":
+        # A loose velocity row flipped is its joint's other velocity row
+        # (|qdot_i| <= qdot_max_i is symmetric): the loose row dropped, which
+        # is accepted (see TIGHT). Flip a row that matters.
+        row = TIGHT[row % len(TIGHT)]
     W, w = JL_MUTATIONS[name]({"row": row, "joint": joint, "delta": delta})
     if W.shape[1] == N and len(w) == len(W):       # and in any order, scaled
         W, w = data.draw(same_constraint(np.asarray(W), np.asarray(w), repeat=False))
