@@ -1,6 +1,6 @@
-"""Exercises 4 and 8 of the lesson: vector-field inequality rows with
-squared distances (section 6), and the gain eta_d from an approach time
-(section 8.1)."""
+"""Exercises 4, 8 and 10 of the lesson: vector-field inequality rows with
+squared distances (section 6), the gain eta_d from an approach time
+(section 8.1), and a keep-out row for the shaft's line (section 8.2)."""
 from math import log
 
 import numpy as np
@@ -90,9 +90,9 @@ def diagnose_vfi_rows(W, w, D_obstacle, J_obstacle, d_obstacle,
     return verdict(problems, "")
 
 
-# Exercise 8 accepts eta_d within this relative distance of the exact value
-# (the statement says so): "about 2 per second" is a right answer, and so is
-# the discrete-time value, 1 % below the continuous one here.
+# Exercise 8 accepts eta_d within this relative distance of either exact value,
+# the continuous-time one or the discrete-time one, about 1 % below it here
+# (the statement and the feedback name both): "about 2 per second" is right.
 APPROACH_TOLERANCE = 0.01
 
 
@@ -117,10 +117,13 @@ def diagnose_approach_gain(eta_d, approach_time, fraction_left, tau):
     def near(a, b, tolerance=APPROACH_TOLERANCE):
         return abs(a - b) <= tolerance * abs(b)
 
+    accepted = (f"the check accepts eta_d within {APPROACH_TOLERANCE * 100:g} % of either "
+                "of two values: the continuous-time one, from e^(-eta_d T), or the "
+                "discrete-time one, from the sampled loop's (1 - tau eta_d)^(T/tau)")
     if near(eta_d, eta_continuous) or near(eta_d, eta_discrete):
         return True, (CORRECT + f" At the fastest allowed approach, {left * 100:g} % of "
-                      f"the distance is left after {T:g} s (the check accepts eta_d within "
-                      f"{APPROACH_TOLERANCE * 100:g} %).")
+                      f"the distance is left after {T:g} s: {accepted}, here "
+                      f"{eta_continuous:.4f} and {eta_discrete:.4f} per second.")
     if eta_d <= 0:
         return False, NOT_YET + " eta_d must be positive: it is a gain."
     if tau * eta_d > 1:
@@ -136,12 +139,99 @@ def diagnose_approach_gain(eta_d, approach_time, fraction_left, tau):
     elif near(eta_d, log(1 / (1 - left)) / T):
         hint = "you used the fraction covered where the fraction left is meant."
     elif near(eta_d, eta_continuous, 0.1):
-        hint = (f"you are close, but more than {APPROACH_TOLERANCE * 100:g} % away: compute "
-                "eta_d from the given values instead of rounding by hand.")
+        hint = ("you are close, but outside both tolerances: compute eta_d from the given "
+                "values instead of rounding by hand.")
     else:
         hint = ("the distance left decays like e^(-eta_d t), section 6: solve "
                 "e^(-eta_d T) = fraction_left for eta_d.")
     left_with_yours = np.exp(-eta_d * T)
     return False, (NOT_YET + f" With your eta_d, e^(-eta_d T) leaves {left_with_yours:.1%} "
-                   f"of the distance after {T:g} s, at the fastest allowed approach. "
-                   f"Hint: {hint}")
+                   f"of the distance after {T:g} s, at the fastest allowed approach; "
+                   f"{accepted}. Hint: {hint}")
+
+
+def shaft_keep_out_row(robot, q, point, safe_distance, eta_d, direction=None):
+    """The row (-J_D, eta_d (D - d_safe^2)) keeping the line of the
+    effector's x axis (the shaft of section 8.2; `direction` another axis)
+    at least safe_distance from `point`: a restricted zone, squared
+    line-to-point distance."""
+    from dqrobotics import E_, Ad, cross, i_, rotation, translation
+    from dqrobotics.robot_modeling import DQ_Kinematics
+    from dqrobotics.utils import DQ_Geometry
+
+    direction = i_ if direction is None else direction
+    x = robot.fkm(q)
+    l = Ad(rotation(x), direction)
+    line = l + E_ * cross(translation(x), l)
+    Jl = DQ_Kinematics.line_jacobian(robot.pose_jacobian(q), x, direction)
+    D = DQ_Geometry.point_to_line_squared_distance(point, line)
+    J_D = DQ_Kinematics.line_to_point_distance_jacobian(Jl, line, point).reshape(-1)
+    return -J_D, eta_d * (D - safe_distance**2), D
+
+
+@exercise(LESSON, 10)
+def diagnose_shaft_keep_out(W_row, w_entry, robot, q, point, safe_distance, eta_d):
+    """The row (W_row, w_entry) that keeps the shaft's line (the x axis of
+    robot's effector, as in section 8.2) at least safe_distance from `point`
+    at q: a restricted zone with the squared line-to-point distance, the row
+    -J_D qdot <= eta_d (D - d_safe^2), or a positive multiple of both."""
+    from dqrobotics import DQ, k_
+
+    answered(W_row, w_entry)
+    if not isinstance(point, DQ):
+        raise BadInput("point must be the DQ of the exercise's cell; keep the given values.")
+    q = array(q, "q", (7,))
+    r, eta_d = number(safe_distance, "safe_distance"), number(eta_d, "eta_d")
+    W_ref, w_ref, D = shaft_keep_out_row(robot, q, point, r, eta_d)
+    n = len(W_ref)
+    W_row = array(W_row, "W_row")
+    if W_row.shape not in ((n,), (1, n)):
+        raise BadInput(f"W_row must hold n = {n} entries (shape ({n},) or (1, {n})); yours "
+                       f"has shape {W_row.shape}: the distance Jacobian is 1 x n.")
+    W_row = W_row.reshape(-1)
+    w_entry = array(w_entry, "w_entry")
+    if w_entry.size != 1:
+        raise BadInput(f"w_entry is one number (the row's bound); yours has shape "
+                       f"{w_entry.shape}.")
+    w_entry = float(w_entry.reshape(-1)[0])
+    # A positive factor on both sides is the same constraint: take it out.
+    norm_ref = W_ref @ W_ref
+    factor = (W_row @ W_ref) / norm_ref if norm_ref > 0 else 0.0
+    factor = abs(factor) if factor != 0 and close(W_row / factor, W_ref) else 1.0
+    W_row, w_entry = W_row / factor, w_entry / factor
+
+    def near(a, b):
+        return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+
+    problems = []
+    if not close(W_row, W_ref):
+        if close(W_row, -W_ref):
+            problems.append("W_row has the sign of a safe zone (section 8.2's entry sphere, "
+                            "+J_D). Keeping the line away from a point is a restricted "
+                            "zone, D_tilde = D - D_safe, whose row is -J_D qdot <= eta_d "
+                            "D_tilde.")
+        elif any(close(W_row, sign * shaft_keep_out_row(robot, q, point, r, eta_d, k_)[0])
+                 for sign in (1, -1)):
+            problems.append("W_row is the row of the line along z of the tip frame: the "
+                            "shaft lies along its x axis, line_jacobian(Jx, x, i_).")
+        else:
+            index = first_difference(W_row, W_ref)[0]
+            problems.append(f"W_row[{index}] is the first wrong entry: the row is minus "
+                            "the line-to-point distance Jacobian of the shaft's line.")
+    if not near(w_entry, w_ref):
+        if near(w_entry, -w_ref):
+            problems.append("w_entry has the wrong sign: D_tilde = D - D_safe is positive "
+                            "while the line is farther than d_safe from the point.")
+        elif near(w_entry, eta_d * (D - r)):
+            problems.append("w_entry: you used d_safe where D_safe = d_safe^2 is meant; "
+                            "with squared distances both sides are squared.")
+        elif near(w_entry, eta_d * (np.sqrt(D) - r)):
+            problems.append("w_entry uses the distance itself; the row's Jacobian is that of "
+                            "the squared distance D, so its bound is eta_d (D - d_safe^2).")
+        elif eta_d != 1 and near(w_entry, w_ref / eta_d):
+            problems.append("w_entry lacks the gain eta_d.")
+        else:
+            problems.append("w_entry is wrong: it is eta_d times D_tilde = D - D_safe, with "
+                            "D the squared distance from the point to the shaft's line.")
+    return verdict(problems, "This row keeps the shaft's line out of the ball around the "
+                   "point: the restricted-zone twin of the entry sphere's row.")

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from dqrobotics import E_, i_, j_, k_, normalize, vec4
 
-from exercise_data import (BOUND_REF, EQUAL, ETA, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_D, ETA_JL,
+from exercise_data import (D_SAFE_7, PI_TOP, ETA_10, NERVE_SAFE, SHAFT_BOUND_REF, SHAFT_D,
+                           SHAFT_ROW_REF, keep_out, shaft_line_row, BOUND_REF, EQUAL, ETA, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_D, ETA_JL,
                            ETA_MAX_REF, F_REF, FRAME, GAP, GAP_REF, H_REF, I7, J, J_A, J_O, JL,
                            LAM, LEFT, LEFT_WALL, LOWER, N, NORMAL_B, Q_SECTION_7, ROBOT, ROW_REF,
                            T_APPROACH, TAU, UPPER, W_JL, W_JL_MIN, W_JL_MIN_REF, W_JL_REF, W_VFI,
@@ -43,6 +44,7 @@ UNANSWERED = {
     ex.diagnose_padded_row: (..., ..., ROBOT, np.zeros(N), 2, j_ - 2 * E_, 1.0),
     ex.diagnose_approach_gain: (..., 1.5, 0.05, 0.01),
     ex.diagnose_third_wall: (..., ..., (), 1.0, np.zeros((2, N))),
+    ex.diagnose_shaft_keep_out: (..., ..., None, None, None, 0.3, 1.0),
 }
 
 
@@ -121,10 +123,16 @@ def test_joint_limits_accept_any_order_and_positive_factors():
 
 def test_joint_limits_accept_a_repeated_row_but_not_a_dropped_one():
     accepts(jl(np.vstack([W_JL, W_JL[3]]), np.append(W_JL_REF, W_JL_REF[3])))
-    # Row 0 is looser than the velocity row of joint 1 here: dropping it
-    # leaves the feasible set unchanged at this q, but not the formula.
-    assert LOWER[0] > JL["qdot_max"][0]
-    rejects(jl(W_JL[1:], W_JL_REF[1:]), "W has 27 rows", W_JL_REF)
+    # Row 0 is looser than the velocity row of joint 1 here: without it the
+    # rows still hold every tighter row, beside rows of the blocks (the form
+    # the statement accepts, issue 24); row 1 is the tighter one, and
+    # dropping it lets joint 2 run faster towards its limit.
+    assert LOWER[0] > JL["qdot_max"][0] and LOWER[1] < JL["qdot_max"][1]
+    accepts(jl(W_JL[1:], W_JL_REF[1:]))
+    rejects(jl(np.delete(W_JL, 1, 0), np.delete(W_JL_REF, 1)), "W has 27 rows", W_JL_REF)
+    # Issue 24: both supersets of the tighter rows made of the blocks' rows pass.
+    accepts(jl(np.vstack([W_JL, W_JL_MIN]), np.concatenate([W_JL_REF, W_JL_MIN_REF])))
+    accepts(jl(np.vstack([W_JL_MIN, W_JL[2 * N:]]), np.concatenate([W_JL_MIN_REF, W_JL_REF[2 * N:]])))
     accepts(jl(np.vstack([W_JL_MIN, W_JL_MIN[0]]), np.append(W_JL_MIN_REF, W_JL_MIN_REF[0])))
 
 
@@ -155,14 +163,44 @@ def test_joint_limits_reject_a_speed_cap_that_the_limits_do_not_ask_for():
      "carry the gain eta_jl"),
     (W_JL, np.concatenate([LOWER / 2, UPPER / 2, JL["qdot_max"], JL["qdot_max"]]),
      "lack the gain eta_jl"),
-    (np.vstack([-I7, I7]), np.concatenate([LOWER, UPPER]), "the joint-position part only"),
+    (np.vstack([-I7, I7]), np.concatenate([LOWER, UPPER]), "the joint-position part, right"),
     (np.vstack([-I7, I7]), np.concatenate([np.maximum(LOWER, JL["qdot_max"]),
                                            np.maximum(UPPER, JL["qdot_max"])]),
      "the joint-position part only"),
     (-W_JL, W_JL_REF, "Every block of W has the opposite sign"),
+    (W_JL, np.concatenate([LOWER - 2 * 0.05, UPPER + 2 * 0.05, JL["qdot_max"], JL["qdot_max"]]),
+     "use the joint limits themselves"),
 ])
 def test_joint_limits_diagnose(W, w, expected):
     rejects(jl(W, w), expected, W_JL_REF)
+
+
+def test_joint_limits_give_a_wrong_position_block_its_own_message():
+    # Issue 24: 14 rows that are not the position blocks are judged as such.
+    rejects(jl(np.vstack([-I7, I7]), np.concatenate([-LOWER, UPPER])), "flips the bound too")
+    rejects(jl(np.vstack([-I7, I7]), np.concatenate([-LOWER, UPPER])),
+            "the joint-position part only")
+
+
+def test_joint_limits_answer_fast_with_a_message_for_thousands_of_rows():
+    # Issue 24: 3000 random rows kept the check busy for 51 s.
+    rng = np.random.default_rng(3)
+    rejects(jl(rng.random((3000, N)), rng.random(3000)), "entries")
+    rejects(jl(rng.random((101, N)), rng.random(101)), "reads up to 100")
+
+
+def test_every_check_refuses_complex_and_raising_input():
+    class Raising:
+        def __array__(self, *args, **kwargs):
+            raise RuntimeError("no array for you")
+    rejects(qp(H_REF + 1e-3j, F_REF), "complex")
+    rejects(jl(W_JL + 0j, W_JL_REF), "complex")
+    rejects(vfi(Raising(), W_VFI_REF), "numpy cannot read")
+    rejects(padded(ROW_REF * (1 + 0j), BOUND_REF), "complex")
+    rejects(third_wall(LEFT_WALL, lambda robot, q: (Raising(), np.zeros(21))),
+            "numpy cannot read")
+    rejects(third_wall(LEFT_WALL, lambda robot, q: (np.zeros((21, 3)), Raising())),
+            "pad joint-frame Jacobians")
 
 
 def test_joint_limits_point_to_the_first_wrong_entry():
@@ -250,22 +288,36 @@ def test_jacobian_predictions_depend_on_the_q_they_are_given():
     # Issue 15, item 5: the check reads the q it is given, never a global.
     # At q = 0 the arm is stretched along x, and B to E vanish too.
     accepts(ex.diagnose_jacobian_predictions(set("ABCDEF"), [], np.zeros(N)))
-    rejects(ex.diagnose_jacobian_predictions(ZERO, EQUAL, np.zeros(N)), "you predicted not zero")
+    rejects(ex.diagnose_jacobian_predictions(ZERO, EQUAL, np.zeros(N)),
+            "zero Jacobians are missing from zero")
 
 
 @pytest.mark.parametrize("zero, equal, expected", [
-    ({"A"}, [{"B", "C", "D", "E"}], "F (plane-to-point"),
-    ({"A", "F"}, [{"B", "C", "D", "E", "G"}], "B and G are in one group, but their Jacobians differ"),
-    ({"A", "F"}, [{"B", "D", "E"}], "B's Jacobian equals that of at least one letter"),
-    ({"A", "F", "C"}, [{"B", "D", "E"}], "C (point-to-point: the tip and the point 3k): you predicted zero"),
+    ({"A"}, [{"B", "C", "D", "E"}], "One zero Jacobian is missing from zero"),
+    ({"A", "F", "G"}, [{"B", "C", "D", "E"}], "One of the letters in zero has a Jacobian that is not zero"),
+    ({"A", "F"}, [{"B", "C", "D", "E", "G"}], "One of your groups holds Jacobians that are not all equal"),
+    ({"A", "F"}, [{"B", "D", "E"}], "a Jacobian left out of it equals those in it"),
+    ({"A", "F"}, [{"C", "D", "E"}], "a Jacobian left out of it equals those in it"),
+    ({"A", "F"}, [{"B", "C"}, {"D", "E"}], "Two of your groups are right as far as they go"),
+    ({"A", "F"}, [], "Some Jacobians that you left out of every group are equal"),
+    ({"A", "F", "C"}, [{"B", "D", "E"}], "One of the letters in zero has a Jacobian that is not zero"),
 ])
 def test_jacobian_predictions_diagnose(zero, equal, expected):
     rejects(predictions(zero, equal), expected)
 
 
-def test_jacobian_predictions_do_not_reveal_other_items():
-    correct, message = predictions({"A"}, [])
-    assert "F (" in message and "B" not in message.split("Hint")[0].replace("F (", "")
+@pytest.mark.parametrize("zero, equal", [
+    ({"A"}, []), ({"F"}, []), ({"A", "F"}, [{"B", "D", "E"}]), ({"A", "F"}, [{"C", "D", "E"}]),
+    ({"A", "F", "B"}, [{"C", "D", "E"}]), ({"A", "F"}, [{"B", "C", "D", "E", "G"}])])
+def test_jacobian_predictions_name_no_letter(zero, equal):
+    # Issue 24: naming the first wrong letter (or blaming B when C or E is
+    # left out) let a learner find the answer by flipping letters one at a
+    # time; the feedback names none, and no hint states an item's answer.
+    correct, message = predictions(zero, equal)
+    assert not correct
+    assert not any(f" {letter} " in f" {message} ".replace(",", " ").replace(".", " ")
+                   for letter in "ABCDEFG" if letter != "A"), message
+    assert "{" not in message
 
 
 def test_jacobian_predictions_bad_input():
@@ -301,7 +353,7 @@ def test_plane_normals_accept_the_ways_the_statement_names():
 @pytest.mark.parametrize("wall_a, wall_b, expected", [
     (i_ + 8 * E_, WALL_B, "wall_a is the right set of points, but its normal points away"),
     (-i_ + 8 * E_, WALL_B, "wall_a has the right normal line but lies on the other side"),
-    (WALL_A, -(i_ + j_) - 4 * E_, "the norm of its normal differs from 1 by 4.1e-01"),
+    (WALL_A, -(i_ + j_) - 4 * E_, "its normal has norm 1.41421, and DQ Robotics needs a unit normal"),
     (WALL_A, -(i_ + j_) * 0.7071 - 2.8284 * E_, "a DQ cannot be divided by a number"),
     (WALL_A, NORMAL_B - 4 * E_, "wall_b does not pass through the wall's points"),
     (WALL_A, -NORMAL_B + 2 * np.sqrt(2) * E_, "wall_b is the right set of points, but its normal"),
@@ -332,6 +384,11 @@ def test_padded_row_accepts_a_positive_factor_on_both_sides():
 @pytest.mark.parametrize("W_row, w_entry, expected", [
     (-ROW_REF, BOUND_REF, "W_row has the wrong sign"),
     (frame_row(FRAME, pad_front=True)[0], BOUND_REF, "padded on the wrong side"),
+    # Issue 24: the top wall's row is not "the wrong sign" (flipped as told,
+    # its bound would still be the top wall's).
+    (*frame_row(FRAME, wall=PI_TOP, d_safe=D_SAFE_7), "did you take the other wall?"),
+    (*frame_row(FRAME), "w_entry leaves out the margin"),
+    (ROW_REF, BOUND_REF + 2 * ETA_7 * D_SAFE_7, "w_entry adds the margin"),
     (frame_row(FRAME + 1)[0], BOUND_REF, "belongs to the next frame"),
     (frame_row(N - 1)[0], BOUND_REF, "the end effector's row"),
     (ROW_REF, -BOUND_REF, "w_entry has the wrong sign"),
@@ -358,7 +415,17 @@ def test_approach_gain_accepts_within_the_stated_tolerance():
     for eta_d in (2, 2.0, 1.997, ETA_8 * 1.0099, ETA_8 * 0.9901):
         accepts(approach(eta_d))
     for eta_d in (ETA_8 * 1.0101, ETA_8_DISCRETE * 0.9899):
-        rejects(approach(eta_d), "more than 1 % away", ETA_8)
+        rejects(approach(eta_d), "outside both tolerances", ETA_8)
+
+
+def test_approach_gain_names_both_accepted_values():
+    # Issue 24: the check accepts 1 % around either value, so the feedback
+    # names both, the numbers once the answer is right.
+    correct, message = approach(ETA_8_DISCRETE)
+    assert correct and f"{ETA_8:.4f}" in message and f"{ETA_8_DISCRETE:.4f}" in message, message
+    correct, message = approach(1.5)
+    assert not correct and "continuous-time" in message and "discrete-time" in message
+    assert f"{ETA_8:.4f}" not in message and f"{ETA_8_DISCRETE:.4f}" not in message
 
 
 def test_approach_gain_feedback_reports_the_continuous_fraction():
@@ -465,7 +532,7 @@ def test_third_wall_checks_several_configurations():
 
     def rows_of_q0(robot, q):          # right at q(0) only
         return frozen_rows
-    rejects(third_wall(LEFT_WALL, rows_of_q0), "At two_wall_run[50],")
+    rejects(third_wall(LEFT_WALL, rows_of_q0), "At two_wall_run[1],")
 
 
 def test_third_wall_cannot_be_changed_by_the_learners_function():
@@ -515,3 +582,25 @@ def test_third_wall_bad_returns():
     rejects(third_wall(j_ + k_, three_walls), "third_wall is not a plane")
     rejects(ex.diagnose_third_wall(LEFT_WALL, three_walls, WALLS, ETA_D, np.zeros(N)),
             "two_wall_run must be the configurations of the two-wall run")
+
+
+# --- Exercise 10 -------------------------------------------------------------
+
+def test_shaft_keep_out_accepts_the_reference_and_positive_factors():
+    # The shaft's line starts on the allowed side, so the row's bound is positive.
+    assert np.sqrt(SHAFT_D) > NERVE_SAFE and SHAFT_BOUND_REF > 0
+    accepts(keep_out(SHAFT_ROW_REF, SHAFT_BOUND_REF))
+    accepts(keep_out((3 * SHAFT_ROW_REF)[None, :].tolist(), np.array([3 * SHAFT_BOUND_REF])))
+
+
+@pytest.mark.parametrize("W_row, w_entry, expected", [
+    (-SHAFT_ROW_REF, -SHAFT_BOUND_REF, "the sign of a safe zone"),
+    (SHAFT_ROW_REF, ETA_10 * (SHAFT_D - NERVE_SAFE), "you used d_safe where D_safe"),
+    (SHAFT_ROW_REF, ETA_10 * (np.sqrt(SHAFT_D) - NERVE_SAFE), "uses the distance itself"),
+    (SHAFT_ROW_REF, -SHAFT_BOUND_REF, "w_entry has the wrong sign"),
+    (shaft_line_row(direction=k_)[0], SHAFT_BOUND_REF, "the line along z of the tip frame"),
+    (SHAFT_ROW_REF[:5], SHAFT_BOUND_REF, "must hold n = 7 entries"),
+    (SHAFT_ROW_REF + 1j, SHAFT_BOUND_REF, "complex"),
+])
+def test_shaft_keep_out_diagnoses(W_row, w_entry, expected):
+    rejects(keep_out(W_row, w_entry), expected, SHAFT_ROW_REF, SHAFT_BOUND_REF)

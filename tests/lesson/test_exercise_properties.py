@@ -10,10 +10,10 @@ one must fail, and no message may contain the reference answer. Last, junk
 of every type in place of each answer must get a message, never an
 exception.
 
-The profile below fixes the number of examples (100 per test, 30 for
-exercise 9, whose every example calls the learner's function at nine
-configurations) and derandomizes them, so a run is reproducible and bounded:
-about 16 s of CPU time on the 2-core machine. `pytest
+The profile below fixes the number of examples (100 per test, 8 for
+exercise 9, whose every right answer is called at all 401 configurations of
+the two-wall run) and derandomizes them, so a run is reproducible and
+bounded. `pytest
 --hypothesis-show-statistics` prints how many forms and mutations each test
 generated; a strategy with fewer distinct values stops when it has tried
 them all.
@@ -24,18 +24,19 @@ from dqrobotics import DQ, E_, Ad, i_, j_, k_, normalize, rotation, vec4
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from exercise_data import (BOUND_REF, EQUAL, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_JL, ETA_MAX_REF,
+from exercise_data import (BOUND_REF, D_SAFE_7, SHAFT_BOUND_REF, SHAFT_ROW_REF, EQUAL, ETA_7, ETA_8, ETA_8_DISCRETE, ETA_JL, ETA_MAX_REF,
                            F_REF, FRAME, GAP, GAP_REF, H_REF, I7, J, JL, LAM, LEFT, LEFT_WALL, N,
                            PI_TOP, ROW_REF, T_APPROACH, TAU, VFI, W_JL, W_JL_MIN, W_JL_MIN_REF,
                            W_JL_REF, W_VFI, W_VFI_REF, WALL_A, WALL_B, WALLS, X_TILDE, ZERO,
                            approach, frame_row, gain, jl, padded, predictions, qp,
-                           third_wall, two_wall_run, vfi, wall_rows)
+                           third_wall, two_wall_run, vfi, wall_rows, keep_out, shaft_line_row)
 from verdicts import PROFILE, fails_without_the_answer, passes, perturbation
 
 from robots import exercises as ex
 
-# Exercise 9 calls the learner's function at nine configurations per example.
-SLOW = settings(PROFILE, max_examples=30)
+# Exercise 9 calls the learner's function at all 401 configurations of the run
+# for a right answer: fewer examples, each covering the whole run.
+SLOW = settings(PROFILE, max_examples=8)
 
 
 # --- forms shared by the checks -----------------------------------------------
@@ -133,9 +134,14 @@ def test_joint_limits_accept_every_form(data, tighter):
     passes(jl(*data.draw(same_constraint(W, w))))
 
 
+# The rows that are the tighter bound of their joint and side. Dropping one of
+# the others leaves every tighter row beside rows of the blocks, a form the
+# statement accepts (issue 24); dropping one of these lets a joint move faster.
+TIGHT = [i for i in range(4 * N) if W_JL_REF[i] == W_JL_MIN_REF[(i // N) % 2 * N + i % N]]
 JL_MUTATIONS = {
     **row_mutations(W_JL, W_JL_REF),
-    "a dropped row": lambda e: (np.delete(W_JL, e["row"], 0), np.delete(W_JL_REF, e["row"])),
+    "a dropped row": lambda e: (np.delete(W_JL, TIGHT[e["row"] % len(TIGHT)], 0),
+                                np.delete(W_JL_REF, TIGHT[e["row"] % len(TIGHT)])),
     "a transpose": lambda e: (W_JL.T, W_JL_REF),
     "position rows without eta_jl": lambda e: (W_JL, np.concatenate(
         [W_JL_REF[:2 * N] / ETA_JL_2, W_JL_REF[2 * N:]])),
@@ -156,6 +162,11 @@ ETA_JL_2 = JL["eta_jl"]
 @given(name=st.sampled_from(sorted(JL_MUTATIONS)), row=st.integers(0, 4 * N - 1),
        joint=st.integers(0, N - 1), delta=perturbation(), data=st.data())
 def test_joint_limits_reject_every_mutation(name, row, joint, delta, data):
+    if name == "a W row's sign":
+        # A loose velocity row flipped is its joint's other velocity row
+        # (|qdot_i| <= qdot_max_i is symmetric): the loose row dropped, which
+        # is accepted (see TIGHT). Flip a row that matters.
+        row = TIGHT[row % len(TIGHT)]
     W, w = JL_MUTATIONS[name]({"row": row, "joint": joint, "delta": delta})
     if W.shape[1] == N and len(w) == len(W):       # and in any order, scaled
         W, w = data.draw(same_constraint(np.asarray(W), np.asarray(w), repeat=False))
@@ -346,6 +357,9 @@ ROW_MUTATIONS = {
     "the previous frame": lambda e: frame_row(FRAME - 1),
     "the end effector": lambda e: frame_row(N - 1),
     "the top wall": lambda e: frame_row(FRAME, wall=PI_TOP),
+    "the top wall, its margin": lambda e: frame_row(FRAME, wall=PI_TOP, d_safe=D_SAFE_7),
+    "no margin": lambda e: frame_row(FRAME),
+    "the margin added": lambda e: (ROW_REF, BOUND_REF + 2 * ETA_7 * D_SAFE_7),
     "a factor on the row only": lambda e: (e["factor"] * ROW_REF, BOUND_REF),
     "an entry changed": lambda e: (ROW_REF + e["delta"] * np.eye(N)[e["column"]], BOUND_REF),
     "a column": lambda e: (ROW_REF.reshape(-1, 1), BOUND_REF),
@@ -428,6 +442,18 @@ def _cap(cap):
                                      np.concatenate([w, cap * np.ones(2 * N)])))
 
 
+class Hostile:
+    """An object that breaks whatever numpy or Python does with it."""
+    def __array__(self, *args, **kwargs):
+        raise RuntimeError("no array for you")
+
+    def __iter__(self):
+        raise RuntimeError("no iteration either")
+
+    def __float__(self):
+        raise RuntimeError("nor a float")
+
+
 NEW = np.arange(2, 3 * N, 3)        # the new wall's rows, one per frame
 THIRD_WALL_MUTATIONS = {
     "the old walls with a speed cap": lambda e: (lambda robot, q: (
@@ -449,6 +475,13 @@ THIRD_WALL_MUTATIONS = {
     "a transpose": _changed(lambda W, w, e: (W.T, w)),
     "the rows of q(0) at every q": lambda e: (lambda robot, q: wall_rows(two_wall_run()[0],
                                                                          ALL_WALLS)),
+    # Issue 24: a cap that restricts qdot at 18 configurations of the run,
+    # none of the nine a coarser check sampled, and the right rows with
+    # bounds clamped at zero (the wall is crossed between those samples).
+    "a cap that binds between samples": _cap(50.0),
+    "bounds clamped at zero": _changed(lambda W, w, e: (W, np.maximum(w, 0.0))),
+    "a complex W": _changed(lambda W, w, e: (W + 1e-3j, w)),
+    "a W whose __array__ raises": lambda e: (lambda robot, q: (Hostile(), wall_rows(q, ALL_WALLS)[1])),
     "end-effector rows only": lambda e: (lambda robot, q: (
         wall_rows(q, ALL_WALLS)[0][-3:], wall_rows(q, ALL_WALLS)[1][-3:])),
 }
@@ -462,19 +495,41 @@ def test_third_wall_rejects_every_mutation(name, frame):
     fails_without_the_answer(third_wall(LEFT_WALL, constraint), *references)
 
 
+# --- Exercise 10 ------------------------------------------------------------------
+
+@PROFILE
+@given(factor=st.one_of(st.just(1.0), st.floats(0.1, 10)),
+       row=st.sampled_from(["1-D", "1 x n", "list"]), bound=st.sampled_from(["float", "array"]))
+def test_shaft_keep_out_accepts_every_form(factor, row, bound):
+    W_row = factor * SHAFT_ROW_REF
+    W_row = {"1-D": W_row, "1 x n": W_row[None, :], "list": W_row.tolist()}[row]
+    w_entry = factor * SHAFT_BOUND_REF
+    passes(keep_out(W_row, w_entry if bound == "float" else np.array([w_entry])))
+
+
+KEEP_OUT_MUTATIONS = {
+    "the safe zone's row": lambda e: (-SHAFT_ROW_REF, -SHAFT_BOUND_REF),
+    "a W sign": lambda e: (-SHAFT_ROW_REF, SHAFT_BOUND_REF),
+    "a bound sign": lambda e: (SHAFT_ROW_REF, -SHAFT_BOUND_REF),
+    "the line along z": lambda e: shaft_line_row(direction=k_)[:2],
+    "one entry changed": lambda e: (SHAFT_ROW_REF + e["delta"] * np.eye(N)[e["column"]],
+                                    SHAFT_BOUND_REF),
+    "the bound changed": lambda e: (SHAFT_ROW_REF, SHAFT_BOUND_REF + e["delta"]),
+    "different factors": lambda e: (2 * SHAFT_ROW_REF, SHAFT_BOUND_REF),
+    "a complex row": lambda e: (SHAFT_ROW_REF + 1e-3j, SHAFT_BOUND_REF),
+    "a raising row": lambda e: (Hostile(), SHAFT_BOUND_REF),
+}
+
+
+@PROFILE
+@given(name=st.sampled_from(sorted(KEEP_OUT_MUTATIONS)), column=st.integers(0, N - 1),
+       delta=perturbation())
+def test_shaft_keep_out_rejects_every_mutation(name, column, delta):
+    W_row, w_entry = KEEP_OUT_MUTATIONS[name]({"column": column, "delta": delta})
+    fails_without_the_answer(keep_out(W_row, w_entry), SHAFT_ROW_REF, SHAFT_BOUND_REF)
+
+
 # --- junk in place of every answer ------------------------------------------------
-
-class Hostile:
-    """An object that breaks whatever numpy or Python does with it."""
-    def __array__(self, *args, **kwargs):
-        raise RuntimeError("no array for you")
-
-    def __iter__(self):
-        raise RuntimeError("no iteration either")
-
-    def __float__(self):
-        raise RuntimeError("nor a float")
-
 
 JUNK = st.one_of(
     st.none(), st.just(Ellipsis), st.booleans(), st.integers(-10**6, 10**6),
@@ -482,6 +537,7 @@ JUNK = st.one_of(
     st.lists(st.one_of(st.floats(), st.text(max_size=2)), max_size=4),
     st.just(np.full((3, 3), np.nan)), st.just(np.zeros((0, 7))), st.just(np.ones((2, 2, 2))),
     st.just(np.array(["a", "b"])), st.just({"W": 1}), st.just(Hostile()), st.just(1j),
+    st.just(H_REF + 1e-3j), st.just(np.random.default_rng(0).random((3000, N))),
     st.just(DQ([1, 2, 3, 4])), st.just(lambda *args: None), st.just(lambda *args: 1 / 0),
 )
 
@@ -495,6 +551,7 @@ ANSWERS = {   # each check with its valid data, and which arguments are the answ
     "padded_row": (lambda a, b: padded(a, b)),
     "approach_gain": (lambda a, b: approach(a)),
     "third_wall": (lambda a, b: third_wall(a, b)),
+    "shaft_keep_out": (lambda a, b: keep_out(a, b)),
 }
 REFERENCES = {
     "qp_objective": (H_REF, F_REF), "joint_limits": (W_JL, W_JL_REF),
@@ -502,6 +559,7 @@ REFERENCES = {
     "jacobian_predictions": (ZERO, EQUAL), "plane_normals": (WALL_A, WALL_B),
     "padded_row": (ROW_REF, BOUND_REF), "approach_gain": (ETA_8, None),
     "third_wall": (LEFT_WALL, lambda robot, q: wall_rows(q, ALL_WALLS)),
+    "shaft_keep_out": (SHAFT_ROW_REF, SHAFT_BOUND_REF),
 }
 
 
