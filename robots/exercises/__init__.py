@@ -26,7 +26,7 @@ holds the checks:
 :mod:`~robots.exercises.limits` (2, 3), :mod:`~robots.exercises.vfi` (4, 8, 10),
 :mod:`~robots.exercises.jacobians` (5) and :mod:`~robots.exercises.walls`
 (6, 7, 9); the chapter "Going further" has its own,
-:mod:`~robots.exercises.going_further` (its exercises 10 to 13).
+:mod:`~robots.exercises.going_further` (its exercises 11 to 15).
 
 How a new chapter registers its checks
 --------------------------------------
