@@ -12,8 +12,9 @@ REQUIREMENTS ?= requirements.txt
 HTML := _build/html
 # JupyterLab and Notebook 7 as the course ships them: no news and no update
 # check (both would fetch from the internet, and the news prompt covers the
-# page).
-LAB_SETTINGS := {"@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": false}}
+# page), and the theme that follows the browser's colour scheme (light or
+# dark; a reader who picks a theme in the menu turns this off).
+LAB_SETTINGS := {"@jupyterlab/apputils-extension:notification": {"fetchNews": "false", "checkForUpdates": false}, "@jupyterlab/apputils-extension:themes": {"adaptive-theme": true}}
 LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
 # The course's kernel shows figures as their cells lay them out (constrained
 # layout, or margins set in the cell) instead of cropping each to its ink,
@@ -24,7 +25,7 @@ KERNEL_SETTINGS := c.InlineBackend.print_figure_kwargs = {"bbox_inches": None}
 # Kernels come from this environment, whatever else the machine has.
 export JUPYTER_PATH := $(abspath $(VENV))/share/jupyter
 
-.PHONY: setup book test test-latest repository lab serve outputs bench starter grade autograder viewer clean
+.PHONY: setup book test test-latest repository lab notebook serve outputs bench starter grade autograder viewer clean
 
 setup: $(STAMP) $(LAB_OVERRIDES) $(KERNEL_CONFIG)
 
@@ -81,6 +82,11 @@ LAB_DIR ?= lab
 lab: setup
 	$(BIN)/python book/_ext/reader_copies.py $(LAB_DIR)
 	$(BIN)/jupyter lab $(LAB_DIR)
+
+## notebook: the same reader copies in Jupyter Notebook 7
+notebook: setup
+	$(BIN)/python book/_ext/reader_copies.py $(LAB_DIR)
+	$(BIN)/jupyter notebook $(LAB_DIR)
 
 ## serve: serve the built book on http://127.0.0.1:8000
 serve:

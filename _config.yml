@@ -64,14 +64,27 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true
-    bibtex_reference_style: author_year
+    # Citations in the text as the reader copies write them: (Marinho et al.,
+    # 2019, Eq. 3), in round brackets (book/_ext/reader_copies.py defines it).
+    bibtex_reference_style: dq8_author_year_round
+    # The reference lists labelled as the text cites ("Marinho et al., 2019")
+    # and sorted by author and year: the style that book/_ext/reader_copies.py
+    # defines and the reader copies use too.
+    bibtex_default_style: dq8_author_year
+    # Each notebook lists the works it cites at its end, and the landing page
+    # lists them all: a work is then in two lists, which is the point. A cite
+    # lands on its own page's list (sphinxcontrib-bibtex resolves on the same
+    # page first).
+    suppress_warnings: [bibtex.duplicate_citation]
     html_show_sourcelink: false
     # The weekly link check (linkcheck.yml): `make serve`'s local address is
     # not a link to check.
     linkcheck_ignore: ['^http://127\.0\.0\.1']
     html_static_path: [book/_static]
     html_css_files: [dq8.css]
-    html_js_files: [dq8.js]
+    # dq8-folds.js: a fold opens from anywhere on its title bar; dq8-tables.js:
+    # a table wider than the column becomes one card per row.
+    html_js_files: [dq8.js, dq8-folds.js, dq8-tables.js]
     # The reader's colour mode (the theme's switcher, else the system's).
     # Left unset, the mode is empty and pydata-sphinx-theme logs
     # "Got invalid theme mode" in the console of every page.

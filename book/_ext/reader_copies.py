@@ -9,9 +9,16 @@ and never committed:
   title) and exercises become titled boxes: quotation blocks with the title
   in bold, which every Jupyter front end draws in its theme's colours;
 - solutions (``:class: dropdown``) become ``<details>`` folds, closed;
-- ``{cite:p}``, ``{cite:t}`` become author-year text, and a reference list
-  (from the bibliography files of ``_config.yml``) is appended;
-- ``{doc}`` links become links to the page in the published book;
+- admonitions show an icon and their kind in the title ("⚠ Warning: ..."),
+  so that a warning does not read as an exercise, with or without colour;
+- ``{cite:p}``, ``{cite:t}`` become author-year text (with their pre- and
+  post-text, ``{cite:p}`marinho2019dynamic{Eq. 3}```), and the notebook's
+  references cell (a ``{bibliography}`` filtered to the page, as the book
+  shows it) becomes the list of the works it cites, labelled and sorted as
+  the book labels and sorts them (``AuthorYearStyle``, which the book uses);
+- ``{doc}`` links become links to the page in the published book, and
+  ``{download}`` links to the file the published book offers;
+- a target label, ``(name)=``, is dropped (the book shows nothing for it);
 - ``{math}`` becomes ``$...$``; dollar math is left as it is;
 - code cells tagged ``hide-input`` get their input collapsed, as in the book.
 
@@ -20,7 +27,8 @@ the cell, so that a new construct cannot reach students as raw text.
 
 This one module is used three ways: ``make lab`` (``python
 book/_ext/reader_copies.py DEST``), the book build (as a Sphinx extension:
-the download button's ``.ipynb`` is the reader copy) and the tests.
+the download button's ``.ipynb`` is the reader copy, and the Colab and
+Binder buttons open it), Binder's ``postBuild`` and the tests.
 
 Writing into a folder never overwrites a student's work: a copy is
 regenerated only when it is missing or unchanged since it was generated (its
@@ -57,7 +65,16 @@ DEFAULT_TITLES = {
 # The options each directive may carry; any other is refused.
 OPTIONS = {"admonition": {"class"}, "exercise": {"label", "class"},
            "solution": {"label", "class"}, **{kind: {"class"} for kind in DEFAULT_TITLES}}
-ROLES = {"cite", "cite:p", "cite:t", "doc", "math"}
+ROLES = {"cite", "cite:p", "cite:t", "doc", "download", "math"}
+# What an admonition's title starts with in a reader copy: an icon and the
+# kind, so that a warning reads as one in any theme, and unlike an exercise.
+ICONS = {"note": "ℹ", "seealso": "ℹ", "important": "ℹ", "hint": "ℹ", "tip": "ℹ",
+         "warning": "⚠", "caution": "⚠", "attention": "⚠", "danger": "⚠", "error": "⚠"}
+# The references cell: the one block of the book's {bibliography} a notebook
+# may hold, the list of the works cited on its page.
+BIBLIOGRAPHY_FENCE = "{bibliography}"
+BIBLIOGRAPHY_FILTER = ":filter: docname in docnames"
+REFERENCES_PLACEHOLDER = "\x00references\x00"
 
 COLON_FENCE = re.compile(r"^(?P<indent> *)(?P<colons>:{3,})(?P<rest>.*)$")
 DIRECTIVE = re.compile(r"^\{(?P<name>[^{}\s]+)\}\s*(?P<argument>.*)$")
@@ -67,7 +84,6 @@ CODE_FENCE = re.compile(r"^(?P<indent> *)(?P<fence>`{3,}|~{3,})(?P<info>.*)$")
 CODE_SPAN = re.compile(r"(?:\{(?P<role>[^{}\s`]+)\})?(?P<ticks>`+)(?P<body>.+?)(?<!`)(?P=ticks)(?!`)")
 # MyST syntax outside code that plain Markdown would show as text.
 LINE_SYNTAX = [
-    (re.compile(r"^\s*\([\w.:-]+\)=\s*$"), "a target label, (name)="),
     (re.compile(r"^\s*%"), "a MyST comment line, % ..."),
     (re.compile(r"^\s*\+\+\+"), "a block break, +++"),
     (re.compile(r"^:\s"), "a definition list item, : ..."),
@@ -94,6 +110,7 @@ class Context:
     exercises: dict = field(default_factory=dict)   # label -> (number, title)
     exercise_count: int = 0
     cited: list = field(default_factory=list)       # keys, in order of first use
+    references_cell: str = None                     # the cell holding the {bibliography}
     cell: str = "?"
 
     def fail(self, what):
@@ -101,6 +118,7 @@ class Context:
         raise ReaderCopyError(
             f"{name}, cell {self.cell}: {what}. The reader copies (book/_ext/reader_copies.py) "
             f"know only: admonitions ({', '.join(['admonition', *DEFAULT_TITLES])}), exercise, solution, "
+            f"a {BIBLIOGRAPHY_FENCE} block with {BIBLIOGRAPHY_FILTER}, target labels, "
             f"the roles {', '.join(sorted(ROLES))} and dollar math. Write it with one of those, "
             f"or teach the converter the new construct.")
 
@@ -117,23 +135,81 @@ def _plain(text):
     return text.replace("{", "").replace("}", "").replace("\\&", "&").replace("--", "–")
 
 
-def author_year(entry, textual=False):
+def author_year(entry, textual=False, pre="", post=""):
     """``Marinho et al., 2019`` (parenthetical) or ``Marinho et al. (2019)``
-    (textual), as sphinxcontrib-bibtex's author_year style writes them."""
+    (textual), as sphinxcontrib-bibtex's author_year style writes them, with
+    the citation's pre-text before and its post-text after the year."""
     names = [_plain(name) for name in _surnames(entry)]
     authors = (names[0] if len(names) == 1 else f"{names[0]} and {names[1]}" if len(names) == 2
                else f"{names[0]} et al.")
-    year = entry.fields.get("year", "n.d.")
-    return f"{authors} ({year})" if textual else f"{authors}, {year}"
+    year = entry.fields.get("year", "n.d.") + (f", {post}" if post else "")
+    if textual:
+        return f"{pre + ' ' if pre else ''}{authors} ({year})"
+    return f"{pre + ' ' if pre else ''}{authors}, {year}"
 
 
-def reference(entry):
-    """One entry of the reference list, in Markdown."""
+#: The pybtex style of both reference lists, the book's (``bibtex_default_style``
+#: in _config.yml) and the reader copies': pybtex's plain entries, labelled
+#: as the text cites them (``Marinho et al., 2019``), sorted by author and year.
+STYLE = "dq8_author_year"
+#: The book's citations in the text (``bibtex_reference_style``): author-year
+#: in round brackets, several works separated by semicolons, as the reader
+#: copies write them (sphinxcontrib-bibtex's own uses square brackets and commas).
+REFERENCE_STYLE = "dq8_author_year_round"
+
+
+def _sorted(entries):
+    """Entries in the order both lists and a citation of several works use."""
     from pybtex.plugin import find_plugin
 
-    style = find_plugin("pybtex.style.formatting", "plain")()
-    formatted = style.format_entry(entry.key, entry)
-    return _plain(formatted.text.render_as("markdown"))
+    _register_style()
+    return list(find_plugin("pybtex.style.formatting", STYLE)().sort(entries))
+
+
+def _register_style():
+    import dataclasses
+
+    from pybtex.plugin import register_plugin
+    from pybtex.style.formatting.plain import Style as PlainStyle
+    from pybtex.style.labels import BaseLabelStyle
+    from sphinxcontrib.bibtex.plugin import register_plugin as register_bibtex_plugin
+    from sphinxcontrib.bibtex.style.referencing import BracketStyle
+    from sphinxcontrib.bibtex.style.referencing.author_year import AuthorYearReferenceStyle
+
+    class AuthorYearLabels(BaseLabelStyle):
+        def format_labels(self, sorted_entries):
+            for entry in sorted_entries:
+                yield author_year(entry)
+
+    class AuthorYearStyle(PlainStyle):
+        default_label_style = AuthorYearLabels
+        default_sorting_style = "author_year_title"
+
+    def round_brackets():
+        return BracketStyle(left="(", right=")", sep="; ", sep2="; ", last_sep="; ")
+
+    @dataclasses.dataclass
+    class RoundAuthorYear(AuthorYearReferenceStyle):
+        bracket_textual: BracketStyle = dataclasses.field(default_factory=round_brackets)
+        bracket_parenthetical: BracketStyle = dataclasses.field(default_factory=round_brackets)
+        bracket_author: BracketStyle = dataclasses.field(default_factory=round_brackets)
+        bracket_label: BracketStyle = dataclasses.field(default_factory=round_brackets)
+        bracket_year: BracketStyle = dataclasses.field(default_factory=round_brackets)
+
+    register_plugin("pybtex.style.formatting", STYLE, AuthorYearStyle, force=True)
+    register_bibtex_plugin("sphinxcontrib.bibtex.style.referencing", REFERENCE_STYLE, RoundAuthorYear,
+                           force=True)
+
+
+def reference_list(entries):
+    """The Markdown list of these pybtex entries, as the book's bibliography
+    lists them: ``- **[label]** entry``, in the style's order."""
+    from pybtex.plugin import find_plugin
+
+    _register_style()
+    style = find_plugin("pybtex.style.formatting", STYLE)()
+    return "\n".join(f"- **[{item.label}]** {_plain(item.text.render_as('markdown'))}"
+                     for item in style.format_entries(entries))
 
 
 def load_bibliography(root=ROOT):
@@ -188,17 +264,43 @@ def _doc_link(body, context):
 
 
 def _citation(role, body, context):
-    keys = [key.strip() for key in body.split(",") if key.strip()]
-    for key in keys:
-        if key not in context.bibliography:
-            context.fail(f"{{{role}}}`{body}` cites {key!r}, which is in no bibliography "
+    # sphinxcontrib-bibtex's own parser of "{pre}key{post}, ...", which the book uses.
+    from sphinxcontrib.bibtex.citation_target import parse_citation_targets
+
+    try:
+        targets = list(parse_citation_targets(body))
+    except ValueError:
+        context.fail(f"{{{role}}}`{body}` is not a list of keys, each written key, "
+                     f"{{pre-text}}key or key{{post-text}}")
+    for target in targets:
+        if target.key not in context.bibliography:
+            context.fail(f"{{{role}}}`{body}` cites {target.key!r}, which is in no bibliography "
                          f"file of _config.yml (bibtex_bibfiles)")
-        if key not in context.cited:
-            context.cited.append(key)
-    entries = [context.bibliography[key] for key in keys]
+        if target.key not in context.cited:
+            context.cited.append(target.key)
+    # Several works in the order the book cites them (sorted as its lists are).
+    by_entry = {id(context.bibliography[t.key]): t for t in targets}
+    cited = [(entry, by_entry[id(entry)].pre, by_entry[id(entry)].post)
+             for entry in _sorted([context.bibliography[t.key] for t in targets])]
     if role == "cite:t":
-        return ", ".join(author_year(entry, textual=True) for entry in entries)
-    return "(" + "; ".join(author_year(entry) for entry in entries) + ")"
+        return ", ".join(author_year(entry, True, pre, post) for entry, pre, post in cited)
+    return "(" + "; ".join(author_year(entry, False, pre, post) for entry, pre, post in cited) + ")"
+
+
+def _download_link(body, context):
+    """A {download} link, to where the published book serves the file: the
+    folder name Sphinx's own DownloadFiles gives it (tests/notebooks/
+    test_reader_copies.py compares it with the built page's link)."""
+    from sphinx.util import DownloadFiles
+
+    match = re.fullmatch(r"(?P<text>.+?)\s*<(?P<target>[^<>]+)>", body)
+    text, target = (match["text"], match["target"]) if match else (None, body)
+    base = ROOT if target.startswith("/") else context.notebook.parent
+    path = (base / target.lstrip("/")).resolve()
+    if not path.is_relative_to(ROOT):
+        context.fail(f"{{download}}`{body}` names a file outside the repository")
+    served = DownloadFiles().add_file("", path.relative_to(ROOT).as_posix())
+    return f"[{text or path.name}]({context.site}_downloads/{served})"
 
 
 def _inline(text, context):
@@ -213,6 +315,8 @@ def _inline(text, context):
             context.fail(f"the role {{{role}}} is not known")
         elif role == "doc":
             out.append(_doc_link(body.strip(), context))
+        elif role == "download":
+            out.append(_download_link(body.strip(), context))
         elif role == "math":
             out.append(f"${body}$")
         else:
@@ -236,6 +340,9 @@ def _convert_lines(lines, context):
     while k < len(lines):
         line = lines[k]
         code = CODE_FENCE.match(line)
+        if code and code["info"].strip() == BIBLIOGRAPHY_FENCE:
+            k = _references(lines, k, code, out, context)
+            continue
         if code:
             if code["info"].strip().startswith("{"):
                 context.fail(f"the directive {code['info'].strip()!r} in a backtick fence is not known")
@@ -247,12 +354,34 @@ def _convert_lines(lines, context):
         if colon:
             k = _directive(lines, k, colon, out, context)
             continue
+        if TARGET_LABEL.match(line):
+            k += 1      # the book shows nothing for it either
+            continue
         for pattern, what in LINE_SYNTAX:
             if pattern.search(line):
                 context.fail(f"{what} ({line.strip()[:60]!r}) is MyST that plain Jupyter shows as text")
         out.append(_inline(line, context))
         k += 1
     return out
+
+
+TARGET_LABEL = re.compile(r"^\s*\([\w.:-]+\)=\s*$")
+
+
+def _references(lines, start, code, out, context):
+    """The notebook's references cell: its {bibliography} block, filtered to
+    the page, is where the list of the works cited goes (reader_notebook)."""
+    end = _fence_end(lines, start, code)
+    options = [line.strip() for line in lines[start + 1:end] if line.strip()]
+    if options != [BIBLIOGRAPHY_FILTER]:
+        context.fail(f"a {BIBLIOGRAPHY_FENCE} block must hold exactly {BIBLIOGRAPHY_FILTER!r} "
+                     f"(the works cited on this page), not {options}")
+    if context.references_cell is not None:
+        context.fail(f"a second {BIBLIOGRAPHY_FENCE} block (the first is in cell "
+                     f"{context.references_cell}): a notebook has one references cell")
+    context.references_cell = context.cell
+    out.append(REFERENCES_PLACEHOLDER)
+    return end + 1
 
 
 def _fence_end(lines, start, code):
@@ -329,6 +458,10 @@ def _box(name, argument, options, content, context):
             context.fail(f"{{{name}}} takes no title (use {{admonition}} with :class: {name})")
         title = DEFAULT_TITLES[name]
     title = _inline(title, context)
+    kind = name if name in ICONS else next((cls for cls in classes if cls in ICONS), None)
+    if kind is not None:
+        word = DEFAULT_TITLES[kind]
+        title = f"{ICONS[kind]} {word}" + ("" if title == word else f": {title}")
     while content and not content[0].strip():
         content = content[1:]
     while content and not content[-1].strip():
@@ -414,11 +547,16 @@ def reader_notebook(path, bibliography=None, site=None):
                     del cell.metadata["jupyter"]
         elif cell.cell_type == "code" and "hide-input" in cell.metadata.get("tags", []):
             cell.metadata.setdefault("jupyter", {})["source_hidden"] = True
-    if context.cited:
-        items = [f"- **{author_year(context.bibliography[key], textual=True)}.** "
-                 f"{reference(context.bibliography[key])}" for key in context.cited]
-        nb.cells.append(nbformat.v4.new_markdown_cell(
-            "## References (cited above)\n\n" + "\n".join(items), id="reader-copy-references"))
+    if context.cited and context.references_cell is None:
+        context.cell = "(none)"
+        context.fail(f"the notebook cites {', '.join(context.cited)} but has no references cell: "
+                     f"end it with a markdown cell '## References' holding a {BIBLIOGRAPHY_FENCE} "
+                     f"block with {BIBLIOGRAPHY_FILTER}, where the book lists them")
+    if context.references_cell is not None:
+        [cell] = [c for c in nb.cells if c.get("id", "?") == context.references_cell]
+        listed = (reference_list([context.bibliography[key] for key in context.cited])
+                  if context.cited else "(This notebook cites no work.)")
+        cell.source = cell.source.replace(REFERENCES_PLACEHOLDER, listed)
     source = Path(path).resolve()
     nb.metadata["dq8_reader_copy"] = {
         "source": (source.relative_to(ROOT) if source.is_relative_to(ROOT) else source).as_posix(),
@@ -530,18 +668,34 @@ def colab_url(docname, root=ROOT):
             f"/blob/{READER_BRANCH}/{relative}")
 
 
-def _point_colab_at_reader_copies(app, pagename, templatename, context, doctree):
+def binder_url(docname, root=ROOT):
+    """The reader copy of a notebook page on Binder: Binder builds main, whose
+    postBuild writes the reader copies into lab/ as `make lab` does, and
+    opens the page's copy there in JupyterLab."""
+    repository = _repository(root)
+    config = yaml.safe_load((root / "_config.yml").read_text())
+    hub = config["launch_buttons"]["binderhub_url"].rstrip("/")
+    branch = config["repository"].get("branch", "main")
+    relative = (ROOT / docname).with_suffix(".ipynb").relative_to(NOTEBOOKS).as_posix()
+    return (f"{hub}/v2/gh/{repository.owner}/{repository.repo}/{branch}"
+            f"?urlpath=lab/tree/{LAB_DIR.name}/{relative}")
+
+
+def _point_launch_buttons_at_reader_copies(app, pagename, templatename, context, doctree):
     if not (ROOT / pagename).with_suffix(".ipynb").is_relative_to(NOTEBOOKS):
         return
     for group in context.get("header_buttons", []):
         for button in group.get("buttons", []):
             if button.get("text") == "Colab":
                 button["url"] = colab_url(pagename)
+            elif button.get("text") == "Binder":
+                button["url"] = binder_url(pagename)
 
 
 def setup(app):
+    _register_style()   # the book's reference lists: bibtex_default_style in _config.yml
     # After sphinx-book-theme has added its launch buttons (priority 501).
-    app.connect("html-page-context", _point_colab_at_reader_copies, priority=900)
+    app.connect("html-page-context", _point_launch_buttons_at_reader_copies, priority=900)
     app.connect("build-finished", _download_reader_copies)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
 

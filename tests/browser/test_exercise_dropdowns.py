@@ -1,11 +1,13 @@
 """The lesson's exercises in the built book, in Chromium: every solution is
 a sphinx-exercise dropdown, hidden when the page loads and shown when the
-reader clicks it. Run ``make book`` first; ``make test`` does both."""
+reader clicks it: on its button, or anywhere on its title bar, the title's
+text included (book/_static/dq8-folds.js), with no page error and without
+leaving the place. Run ``make book`` first; ``make test`` does both."""
 import os
 
 import pytest
 from book_pages import CHROMIUM, CHROMIUM_ARGS, served
-from conftest import HTML, LESSON as LESSON_NOTEBOOK, ROOT
+from conftest import HTML, LESSON as LESSON_NOTEBOOK, ROOT, SCREENSHOTS
 
 from robots import exercises
 
@@ -23,6 +25,11 @@ def lesson_page():
     with served(HTML) as base, sync_playwright() as playwright:
         browser = playwright.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         page = browser.new_page(viewport={"width": 1366, "height": 768})
+        # Guards against a hang only: the lesson takes 15 to 20 s to load on
+        # a loaded 2-core machine (issue 26), more under heavier load.
+        page.set_default_timeout(180_000)
+        page.errors = []
+        page.on("pageerror", lambda error: page.errors.append(str(error)))
         page.goto(f"{base}/{LESSON}")
         page.wait_for_load_state("networkidle")
         yield page
@@ -42,3 +49,46 @@ def test_solutions_are_hidden_until_clicked(lesson_page):
         assert not code.is_visible(), f"solution {index + 1} is shown before it is asked for"
         solution.locator("button.toggle-button").click()
         code.wait_for(state="visible", timeout=5000)
+
+
+# Where on a title bar a reader clicks: its text (the link back to the
+# exercise, which fills most of the bar), its plain words, the bar's padding.
+_TITLE_PARTS_JS = """(title) => {
+  const box = title.getBoundingClientRect();
+  const link = title.querySelector('a');
+  const words = [...title.childNodes].find(n => n.nodeType === Node.TEXT_NODE && n.textContent.trim());
+  const middle = (r) => ({x: r.left + r.width / 2, y: r.top + r.height / 2});
+  const range = document.createRange();
+  if (words) range.selectNodeContents(words);
+  return {link: link ? middle(link.getBoundingClientRect()) : null,
+          words: words ? middle(range.getBoundingClientRect()) : null,
+          padding: {x: box.left + 4, y: box.top + box.height / 2}};
+}"""
+
+
+def test_a_solution_opens_from_anywhere_on_its_title_bar(lesson_page):
+    page = lesson_page
+    for index in range(EXERCISES):
+        solution = page.locator("div.solution.dropdown").nth(index)
+        title = solution.locator("p.admonition-title")
+        code = solution.locator("pre").first
+        title.scroll_into_view_if_needed()
+        parts = title.evaluate(_TITLE_PARTS_JS)
+        assert parts["link"], f"solution {index + 1}: its title has no link text to click"
+        for part in ("link", "words", "padding"):
+            if parts[part] is None:
+                continue
+            parts = title.evaluate(_TITLE_PARTS_JS)   # the page may have moved
+            url, errors = page.url, len(page.errors)
+            hidden = not code.is_visible()
+            page.mouse.click(parts[part]["x"], parts[part]["y"])
+            code.wait_for(state="visible" if hidden else "hidden", timeout=5000)
+            assert page.url == url, f"solution {index + 1}: a click on its title's {part} left for {page.url}"
+            assert page.errors[errors:] == [], \
+                f"solution {index + 1}: a click on its title's {part} raised {page.errors[errors:]}"
+            if index == 0 and part == "link" and hidden:
+                SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+                solution.screenshot(path=str(SCREENSHOTS / "solution-opened-from-its-title.png"))
+        if code.is_visible():
+            solution.locator("button.toggle-button").click()
+            code.wait_for(state="hidden", timeout=5000)

@@ -128,14 +128,14 @@ def test_long_figure_cells_hide_their_input(path):
                 f"{lines} lines: tag it {HIDE_INPUT} so that the book folds it away")
 
 
-LESSON_CELL_ID = re.compile(r"s(?P<section>\d+)-(?P<number>\d{2})|ex\d+-(statement|answer|check|solution)|summary")
+LESSON_CELL_ID = re.compile(r"s(?P<section>\d+)-(?P<number>\d{2})|ex\d+-(statement|answer|check|solution)|summary|references")
 
 
 def test_the_lessons_cell_ids_read_in_order():
     """The lesson's cells are named by section, ``s5-07`` for the seventh
     cell of section 5, in the order they stand (exercises keep their
     ``exN-part`` names, which the exercise tests pair; the last cell is the
-    summary): a cell id says where the cell is."""
+    summary, then the references): a cell id says where the cell is."""
     ids = [cell.get("id") for cell in nbformat.read(LESSON, as_version=4).cells]
     bad = [cell_id for cell_id in ids if not LESSON_CELL_ID.fullmatch(cell_id)]
     assert not bad, f"cell ids not of the form s<section>-<NN>: {bad}"
@@ -147,4 +147,4 @@ def test_the_lessons_cell_ids_read_in_order():
         sections.setdefault(section, []).append(number)
     assert all(numbers == list(range(1, len(numbers) + 1)) for numbers in sections.values()), \
         "a section's cells are not numbered 01, 02, ... without gaps"
-    assert ids[-1] == "summary"
+    assert ids[-2:] == ["summary", "references"]

@@ -38,13 +38,21 @@ def markdown(*sources, tmp_path):
 def test_admonition_with_a_title_and_a_class_is_a_titled_box(tmp_path):
     [out] = markdown(":::{admonition} Where it comes from\n:class: note\nSome *text* and $x^2$.\n:::",
                      tmp_path=tmp_path)
-    assert out == "> **Where it comes from**\n>\n> Some *text* and $x^2$."
+    assert out == "> **ℹ Note: Where it comes from**\n>\n> Some *text* and $x^2$."
 
 
-@pytest.mark.parametrize("kind, title", [("note", "Note"), ("tip", "Tip"), ("warning", "Warning")])
-def test_note_tip_warning_get_the_books_default_title(kind, title, tmp_path):
+@pytest.mark.parametrize("kind, title", [("note", "ℹ Note"), ("tip", "ℹ Tip"), ("warning", "⚠ Warning")])
+def test_note_tip_warning_get_the_books_default_title_after_an_icon(kind, title, tmp_path):
     [out] = markdown(f"Before.\n\n:::{{{kind}}}\nKeep the solver.\n:::\n\nAfter.", tmp_path=tmp_path)
     assert out == f"Before.\n\n> **{title}**\n>\n> Keep the solver.\n\nAfter."
+
+
+def test_a_warning_says_so_in_its_title_and_an_exercise_does_not_look_like_one(tmp_path):
+    """Not colour alone: the icon and the word tell a warning from an exercise."""
+    warning, exercise = markdown(":::{admonition} Keep the solver alive\n:class: warning\nText\n:::",
+                                 ":::{exercise} First\n:label: e\nDo.\n:::", tmp_path=tmp_path)
+    assert warning.startswith("> **⚠ Warning: Keep the solver alive**")
+    assert exercise.startswith("> **Exercise 1 (First)**")
 
 
 def test_exercises_are_numbered_and_their_solutions_fold(tmp_path):
@@ -76,19 +84,50 @@ def test_display_math_in_a_box_is_kept_on_one_quoted_line(tmp_path):
     assert "> $$ a = b $$" in out and "\n>\n> So" in out
 
 
-def test_citations_are_author_year_with_a_reference_list(tmp_path):
+REFERENCES = "## References\n\n```{bibliography}\n:filter: docname in docnames\n```"
+
+
+def test_citations_are_author_year_and_the_references_cell_lists_them_as_the_book_does(tmp_path):
     nb = convert("With VFIs {cite:p}`marinho2019dynamic,marinho2018active`; "
                  "{cite:t}`adorno2021dqrobotics` wrote the library, and {cite}`marinho2019dynamic`.",
-                 tmp_path=tmp_path)
+                 REFERENCES, tmp_path=tmp_path)
+    # Several works in the book's order: by author, then year.
     assert nb.cells[0].source == (
-        "With VFIs (Marinho et al., 2019; Marinho et al., 2018); Adorno and Marinho (2021) "
+        "With VFIs (Marinho et al., 2018; Marinho et al., 2019); Adorno and Marinho (2021) "
         "wrote the library, and (Marinho et al., 2019).")
     references = nb.cells[-1]
-    assert references.id == "reader-copy-references" and references.source.startswith("## References")
+    assert references.id == "c1" and references.source.startswith("## References\n\n- ")
     items = references.source.split("\n- ")[1:]
-    assert [item.split(".**")[0] for item in items] == [
-        "**Marinho et al. (2019)", "**Marinho et al. (2018)", "**Adorno and Marinho (2021)"]
-    assert "Dynamic active constraints" in items[0] and "10.1109" in items[0]
+    assert [item.split("]**")[0] for item in items] == [
+        "**[Adorno and Marinho, 2021", "**[Marinho et al., 2018", "**[Marinho et al., 2019"]
+    assert "Dynamic active constraints" in items[2] and "10.1109" in items[2]
+
+
+def test_a_citation_keeps_its_pre_and_post_text(tmp_path):
+    [text, _] = markdown("**Point-to-line** {cite:p}`{see}marinho2019dynamic{Eqs. 29, 32}`, as "
+                         "{cite:t}`marinho2019dynamic{Eq. 3}` writes; {cite:p}`adorno2021dqrobotics`.",
+                         REFERENCES, tmp_path=tmp_path)
+    assert text == ("**Point-to-line** (see Marinho et al., 2019, Eqs. 29, 32), as "
+                    "Marinho et al. (2019, Eq. 3) writes; (Adorno and Marinho, 2021).")
+
+
+def test_a_notebook_that_cites_needs_its_references_cell(tmp_path):
+    with pytest.raises(rc.ReaderCopyError, match="has no references cell"):
+        convert("Cited {cite:p}`marinho2019dynamic`.", tmp_path=tmp_path)
+    with pytest.raises(rc.ReaderCopyError, match="must hold exactly"):
+        convert("Cited {cite:p}`marinho2019dynamic`.", "```{bibliography}\n:all:\n```", tmp_path=tmp_path)
+    with pytest.raises(rc.ReaderCopyError, match="a second"):
+        convert("Cited {cite:p}`marinho2019dynamic`.", REFERENCES, REFERENCES, tmp_path=tmp_path)
+
+
+def test_a_target_label_is_dropped_and_a_download_points_at_the_published_file(tmp_path):
+    [out] = markdown("(dq8-homework)=\n## 9. Homework\n\nGet {download}`the zip </_build/starter/s.zip>`.",
+                     tmp_path=tmp_path)
+    head, link = out.split("Get ")
+    assert head == "## 9. Homework\n\n"
+    # Sphinx's _downloads/<digest of the path>/<name>; the built page's own link
+    # is compared with it in tests/browser/test_book_pages.py.
+    assert re.fullmatch(rf"\[the zip\]\({re.escape(SITE)}_downloads/[0-9a-f]{{32}}/s\.zip\)\.", link), link
 
 
 def test_doc_links_point_at_the_published_page_with_its_title(tmp_path):
@@ -112,7 +151,6 @@ def test_math_role_becomes_dollar_math_and_code_is_left_alone(tmp_path):
     (":::{admonition} T\n:class: margin\nText\n:::", "class 'margin'"),
     (":::{admonition}\nText\n:::", "needs a title"),
     (":::{note}\nnever closed", "never closed"),
-    ("(my-target)=\n# Title", "target label"),
     ("Text {{ value }}.", "substitution"),
     ("A claim[^1].", "footnote"),
     ("$$\nx\n$$ (eq-x)", "equation label"),
