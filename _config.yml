@@ -83,8 +83,9 @@ sphinx:
     html_static_path: [book/_static]
     html_css_files: [dq8.css]
     # dq8-folds.js: a fold opens from anywhere on its title bar; dq8-tables.js:
-    # a table wider than the column becomes one card per row.
-    html_js_files: [dq8.js, dq8-folds.js, dq8-tables.js]
+    # a table wider than the column becomes one card per row; dq8-search.js:
+    # search results that read, and land on their section.
+    html_js_files: [dq8.js, dq8-folds.js, dq8-tables.js, dq8-search.js]
     # The reader's colour mode (the theme's switcher, else the system's).
     # Left unset, the mode is empty and pydata-sphinx-theme logs
     # "Got invalid theme mode" in the console of every page.

@@ -7,7 +7,10 @@
   const label = (table) => {
     const names = headings(table);
     for (const row of table.tBodies[0]?.rows ?? []) {
-      [...row.cells].forEach((cell, k) => { if (names[k]) cell.dataset.heading = names[k]; });
+      [...row.cells].forEach((cell, k) => {
+        if (names[k]) cell.dataset.heading = names[k];
+        if (!cell.textContent.trim()) cell.classList.add("dq8-empty");   // no card line for it
+      });
     }
   };
   const fit = () => {

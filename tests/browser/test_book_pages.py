@@ -9,6 +9,12 @@ resolve, that the launch, download and repository buttons point where
 ``_config.yml`` says, that it shows one search field and the search finds
 pages, and that at phone width nothing runs off the screen; they save a
 laptop and a phone screenshot, light and dark, into ``_build/screenshots``.
+Issue 26's reading traps: citations read author-year as in the reader copies
+and land on the page's own reference list; the starter zip downloads from
+section 9 and from the solutions page, whose statement link lands on section
+9; Binder opens the reader copy; search summaries are text, the magnifier
+clear of the query, a result lands on its section with the words marked;
+tables on a phone break lines between words only (wide ones become cards).
 The 3D replays are played and turned in ``tests/browser/test_replay_player.py``; the
 browser, the server and the ``Tab`` that records what a page did are shared,
 in ``tests/book_pages.py``.
@@ -390,11 +396,13 @@ def test_launch_download_and_repository_buttons(tabs, file):
     elif suffix == ".ipynb" and not json.loads(expected.read_text()).get("cells"):
         problems.append(f"the offered _sources/{file}{suffix} is not a notebook")
     if _is_notebook(file):
-        path = f"{prefix}/{file}.ipynb" if prefix else f"{file}.ipynb"
-        binder = f"https://mybinder.org/v2/gh/{org}/{repo}/{branch}?urlpath=lab/tree/{path}"
         # Colab opens the reader copy (plain Markdown, book/_ext/reader_copies.py),
-        # which CI publishes on the reader-copies branch, at its path in notebooks/.
+        # which CI publishes on the reader-copies branch, at its path in notebooks/;
+        # Binder opens it in lab/, where the repository's postBuild writes the
+        # copies (tests/notebooks/test_reader_copies.py runs it).
         reader_copy = Path(file).relative_to("notebooks").with_suffix(".ipynb").as_posix()
+        binder = (f"https://mybinder.org/v2/gh/{org}/{repo}/{branch}"
+                  f"?urlpath=lab/tree/lab/{reader_copy}")
         colab = (f"https://colab.research.google.com/github/{org}/{repo}/blob/reader-copies/"
                  f"{reader_copy}")
         if not buttons["launchVisible"]:
@@ -542,3 +550,281 @@ def test_screenshots_and_phone_width(tabs, file, scheme):
         + "\n".join(state["offenders"]))
     width, _ = _png_size(SCREENSHOTS / f"{name}-phone-{scheme}.png")
     assert width == PHONE["width"], f"{_where(file)}: the phone screenshot is {width} px wide"
+
+
+
+# ------------------------------------------------------------- citations --
+
+def _reader_copies():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reader_copies", ROOT / "book" / "_ext" / "reader_copies.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+_CITATIONS_JS = r"""
+() => [...document.querySelectorAll('article.bd-article span.bibtex-citation')].map(span => ({
+  text: span.textContent.replace(/\s+/g, ' ').trim(),
+  links: [...span.querySelectorAll('a[href]')].map(a => a.href),
+}))
+"""
+
+
+@pytest.mark.parametrize("file", [f for f in PAGES if _is_notebook(f)] + [PAGES[0]])
+def test_citations_are_author_year_and_land_on_the_pages_own_reference_list(tabs, file):
+    """Every citation reads (Author, year[, Eq. N]) as the reader copy writes
+    it, and each of its links lands on an entry of this page's own list."""
+    tab = tabs(file)
+    citations = tab.page.evaluate(_CITATIONS_JS)
+    prose = tab.page.evaluate(
+        "() => { const a = document.querySelector('article.bd-article').cloneNode(true);"
+        " a.querySelectorAll('pre, code, .cell_output, .highlight, .math, mjx-container, script')"
+        ".forEach(e => e.remove()); return a.textContent; }")
+    numbered = re.findall(r".{0,40}\[\d+(?:, Eqs?\.[^\]]*)?\].{0,20}", prose)
+    assert not numbered, f"{_where(file)} still cites by number: {numbered}"
+    if not citations:
+        assert not _is_notebook(file) or "{cite" not in _source_markdown(file), \
+            f"{_where(file)} cites in its source but shows no citation"
+        return
+    problems = []
+    for citation in citations:
+        if not re.fullmatch(r"\((?:[^()]+, \d{4}[^;()]*)(?:; [^()]+, \d{4}[^;()]*)*\)"
+                            r"|[^()]+ \(\d{4}[^()]*\)", citation["text"]):
+            problems.append(f"{citation['text']!r} is not author-year")
+        for link in citation["links"]:
+            target = urlsplit(link)
+            if target.path != urlsplit(tab.url).path:
+                problems.append(f"{citation['text']!r} leaves the page for {target.path}")
+                continue
+            entry = tab.page.locator(f"[id='{target.fragment}']")
+            if entry.count() != 1 or not entry.evaluate("e => !!e.closest('div.citation, .citation-list')"):
+                problems.append(f"{citation['text']!r} links to #{target.fragment}, no entry of a list here")
+    assert not problems, f"{_where(file)}:\n" + "\n".join(problems)
+    if _is_notebook(file):
+        # The same words as in the reader copy, citation by citation.
+        rc = _reader_copies()
+        context = rc.Context(ROOT / f"{file}.ipynb", rc.load_bibliography(), rc.published_site())
+        expected = [rc._citation(role, body.strip(), context) for role, body in
+                    re.findall(r"\{(cite(?::[pt])?)\}`([^`]+)`", _source_markdown_with_roles(file))]
+        assert [c["text"] for c in citations] == expected, \
+            f"{_where(file)}: the book's citations differ from the reader copy's"
+
+
+def _source_markdown_with_roles(file):
+    cells = json.loads((ROOT / f"{file}.ipynb").read_text())["cells"]
+    return "\n\n".join("".join(c["source"]) for c in cells if c["cell_type"] == "markdown")
+
+
+def test_a_citation_lands_on_the_lessons_own_reference_list(browser, site):
+    lesson = next(f for f in PAGES if f.endswith("dq8_optimization_based_robot_control"))
+    tab = Tab(browser, site, lesson, LAPTOP)
+    try:
+        link = tab.page.locator("article.bd-article span.bibtex-citation a").first
+        link.scroll_into_view_if_needed()
+        link.click()
+        tab.page.wait_for_url(re.compile(r"#"))
+        assert urlsplit(tab.page.url).path == urlsplit(tab.url).path, f"the citation left for {tab.page.url}"
+        fragment = urlsplit(tab.page.url).fragment
+        entry = tab.page.locator(f"[id='{fragment}']")
+        tab.page.wait_for_function(
+            "(id) => { const r = document.getElementById(id).getBoundingClientRect();"
+            " return r.top >= 0 && r.top < innerHeight; }", arg=fragment)
+        heading = entry.evaluate("e => e.closest('section').querySelector('h2, h1').textContent")
+        assert "References" in heading, f"the citation landed under {heading!r}"
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+        tab.page.screenshot(path=str(SCREENSHOTS / "citation-landing.png"))
+        assert not tab.page_errors, tab.page_errors
+    finally:
+        tab.close()
+
+
+# ------------------------------------------------------ the homework's links --
+
+def _page(suffix):
+    return next(f for f in PAGES if f.endswith(suffix))
+
+
+@pytest.mark.parametrize("suffix", ["dq8_optimization_based_robot_control", "book/solutions"])
+def test_the_starter_zip_downloads_from_section_9_and_the_solutions_page(browser, site, suffix):
+    import zipfile
+
+    file = _page(suffix)
+    tab = Tab(browser, site, file, LAPTOP)
+    try:
+        link = tab.page.locator("article.bd-article a.download[href$='dq8_homework_starter.zip']")
+        assert link.count() >= 1, f"{_where(file)} offers no starter zip"
+        if suffix.startswith("dq8_"):
+            section = link.first.evaluate("a => a.closest('section[id]').querySelector('h2').textContent")
+            assert "Homework" in section, f"the lesson's starter link is under {section!r}, not section 9"
+        link.first.scroll_into_view_if_needed()
+        with tab.page.expect_download() as download:
+            link.first.click()
+        path = download.value.path()
+        names = {Path(n).name for n in zipfile.ZipFile(path).namelist()}
+        for needed in ("vs050_plane_constraints.py", "vs050_entry_sphere_constraint.py",
+                       "homework_tolerances.py", "README.txt"):
+            assert needed in names, f"the starter zip from {_where(file)} lacks {needed}"
+        # The reader copy links to the same file of the published book.
+        if suffix.startswith("dq8_"):
+            rc = _reader_copies()
+            copy = rc.reader_notebook(ROOT / f"{file}.ipynb", site=rc.published_site())
+            built = urlsplit(link.first.evaluate("a => a.href")).path.lstrip("/")
+            assert any(f"]({rc.published_site()}{built})" in c.source for c in copy.cells), \
+                f"the reader copy does not link to {built}"
+    finally:
+        tab.close()
+
+
+def test_the_statement_links_land_on_section_9(browser, site):
+    tab = Tab(browser, site, _page("book/solutions"), LAPTOP)
+    try:
+        link = tab.page.get_by_role("link", name=re.compile("section 9", re.I))
+        assert link.count() == 1, "the solutions page has no link to the statement, section 9"
+        link.click()
+        tab.page.wait_for_url(re.compile(r"dq8_optimization_based_robot_control\.html#"))
+        fragment = urlsplit(tab.page.url).fragment
+        heading = tab.page.evaluate(
+            "(id) => { const e = document.getElementById(id);"
+            " return (e.closest('section') || e).querySelector('h2').textContent; }", fragment)
+        assert heading.startswith("9. Homework"), f"the statement link lands on {heading!r}"
+    finally:
+        tab.close()
+
+
+# ------------------------------------------------------------- the search --
+
+def _search(tab, word):
+    page = tab.page
+    [field] = [f for f in page.locator(".search-button__button").all() if f.is_visible()]
+    field.click()
+    query = page.locator('#pst-search-dialog input[name="q"]')
+    query.wait_for(state="visible")
+    query.fill(word)
+    query.press("Enter")
+    page.wait_for_url(f"**/search.html?q={word}*")
+    page.wait_for_function(
+        "() => /finished/i.test(document.querySelector('#search-results').innerText)")
+    # Each result's summary is fetched after it is listed.
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('#search-results ul.search li')]"
+        ".every(li => li.querySelector('p.context'))")
+
+
+_RAW_TEX = re.compile(r"\\[A-Za-z]{2,}|\\[()\[\]]|\$\$")
+
+
+@pytest.mark.parametrize("viewport", [LAPTOP, PHONE], ids=["laptop", "phone"])
+def test_search_results_read_as_text_and_the_icon_leaves_the_query_clear(browser, site, viewport):
+    tab = Tab(browser, site, PAGES[0], viewport)
+    try:
+        _search(tab, SEARCH_WORD)
+        results = tab.page.evaluate(
+            "() => [...document.querySelectorAll('#search-results ul.search li')].map(li => ({"
+            "  href: li.querySelector('a').href, summary: li.querySelector('p.context').textContent}))")
+        assert results
+        problems = []
+        for result in results:
+            summary = result["summary"]
+            if _RAW_TEX.search(summary):
+                problems.append(f"{result['href']}: TeX source in {summary[:160]!r}")
+            if SEARCH_WORD not in summary.lower():
+                problems.append(f"{result['href']}: the summary does not show the word: {summary[:160]!r}")
+        assert not problems, "\n".join(problems)
+        # The icon of the search field on the results page is left of the text.
+        overlap = tab.page.evaluate("""() => [...document.querySelectorAll('form.bd-search')]
+          .filter(form => form.checkVisibility()).map(form => {
+            const icon = form.querySelector('i, svg').getBoundingClientRect();
+            const input = form.querySelector('input');
+            const padding = parseFloat(getComputedStyle(input).paddingLeft);
+            return {icon: icon.right, text: input.getBoundingClientRect().left + padding};
+          })""")
+        assert overlap, "no search field on the results page"
+        assert all(o["icon"] <= o["text"] for o in overlap), f"the magnifier covers the query: {overlap}"
+        if viewport is LAPTOP:
+            SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+            tab.page.screenshot(path=str(SCREENSHOTS / "search-results.png"))
+    finally:
+        tab.close()
+
+
+def test_a_search_result_lands_on_its_section_with_the_word_highlighted(browser, site):
+    tab = Tab(browser, site, PAGES[0], LAPTOP)
+    try:
+        word = "incision"       # said deep in the lesson, not in its opening
+        _search(tab, word)
+        lesson = tab.page.locator("#search-results ul.search li a[href*='dq8_optimization_based_robot_control']").first
+        href = lesson.get_attribute("href")
+        assert urlsplit(href).fragment, f"the lesson's result links to its top: {href}"
+        # ?highlight=: the words are marked however often results are opened
+        # (Sphinx's own record of them is used up by the first page opened).
+        assert f"highlight={word}" in urlsplit(href).query, f"the result does not carry the words: {href}"
+        tab.page.evaluate("() => localStorage.clear()")
+        lesson.click()
+        tab.page.wait_for_url(re.compile(r"dq8_optimization_based_robot_control\.html"))
+        fragment = urlsplit(tab.page.url).fragment
+        tab.page.wait_for_function(
+            "(id) => { const s = document.getElementById(id);"
+            " return s && s.querySelectorAll('span.highlighted').length > 0; }", arg=fragment)
+        tab.page.wait_for_function(
+            "(id) => { const r = document.getElementById(id).getBoundingClientRect();"
+            " return r.top < innerHeight && r.bottom > 0; }", arg=fragment)
+        tab.page.locator(f"[id='{fragment}'] span.highlighted").first.scroll_into_view_if_needed()
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+        tab.page.screenshot(path=str(SCREENSHOTS / "search-result-landing.png"))
+        assert not tab.page_errors, tab.page_errors
+    finally:
+        tab.close()
+
+
+# ------------------------------------------------------------ phone tables --
+
+_TABLE_WORDS_JS = r"""
+() => {
+  const problems = [];
+  for (const table of document.querySelectorAll('article.bd-article table')) {
+    if (!table.checkVisibility()) continue;
+    const column = (table.closest('.pst-scrollable-table-container') || table.parentElement).clientWidth;
+    if (table.getBoundingClientRect().width > column + 1)
+      problems.push(`a table is ${Math.round(table.getBoundingClientRect().width)} px wide in a ${column} px column`);
+    const walker = document.createTreeWalker(table, NodeFilter.SHOW_TEXT);
+    for (let node = walker.nextNode(); node; node = walker.nextNode()) {
+      if (node.parentElement.closest('mjx-container')) continue;
+      for (const word of node.data.matchAll(/\S+/g)) {
+        const range = document.createRange();
+        range.setStart(node, word.index);
+        range.setEnd(node, word.index + word[0].length);
+        const lines = new Set([...range.getClientRects()].filter(r => r.width > 0).map(r => Math.round(r.top)));
+        if (lines.size > 1) problems.push(`"${word[0]}" is split over ${lines.size} lines`);
+      }
+    }
+  }
+  return {tables: document.querySelectorAll('article.bd-article table').length,
+          stacked: document.querySelectorAll('table.dq8-stacked').length, problems};
+}
+"""
+
+
+@pytest.mark.parametrize("file", PAGES)
+def test_phone_tables_wrap_between_words_and_fit(tabs, file):
+    state = tabs(file, PHONE).page.evaluate(_TABLE_WORDS_JS)
+    assert not state["problems"], (f"{_where(file)} at {PHONE['width']} px:\n"
+                                   + "\n".join(dict.fromkeys(state["problems"])))
+
+
+def test_the_performance_tables_are_cards_on_a_phone_and_tables_on_a_laptop(tabs):
+    file = _page("book/performance")
+    phone, laptop = tabs(file, PHONE), tabs(file, LAPTOP)
+    assert phone.page.evaluate(_TABLE_WORDS_JS)["stacked"] >= 2, \
+        "the performance page's wide tables are not laid out as cards on a phone"
+    assert laptop.page.evaluate(_TABLE_WORDS_JS)["stacked"] == 0, "tables are cards on a laptop"
+    # Each card's cells show their column's heading.
+    labelled = phone.page.evaluate(
+        "() => [...document.querySelectorAll('table.dq8-stacked td:not(:first-child)')]"
+        ".every(td => td.dataset.heading || !td.textContent.trim())")
+    assert labelled, "a card's cell has no heading"
+    table = phone.page.locator("table.dq8-stacked").first
+    table.scroll_into_view_if_needed()
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    table.screenshot(path=str(SCREENSHOTS / "performance-table-phone.png"))

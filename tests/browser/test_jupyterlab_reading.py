@@ -14,9 +14,12 @@ would leave the machine aborted. For each notebook:
 - Run All completes with no error.
 
 In the lesson, an exercise is a titled box whose solution is folded and
-opens on a click; one admonition and one exercise are saved as screenshots
-in JupyterLab's light and dark themes (``_build/screenshots/``). Jupyter
-Notebook 7 is checked too: the same copies, rendered, with no raw MyST.
+opens on a click, and a warning says so in its title, with an icon and the
+word, unlike an exercise; JupyterLab follows the browser's colour scheme
+(the adaptive theme of the settings ``make setup`` ships), light or dark.
+One admonition, one warning and one exercise are saved as screenshots in
+both themes (``_build/screenshots/``). Jupyter Notebook 7 is checked too:
+the same copies, rendered, with no raw MyST.
 """
 import re
 import subprocess
@@ -205,10 +208,12 @@ def test_notebook_reads_as_in_the_book_and_runs(browser, lab, relative):
         page.close()
 
 
-def _theme(page, name, light):
-    page.evaluate("(name) => jupyterapp.commands.execute('apputils:change-theme', {theme: name})", name)
+def _scheme(page, scheme):
+    """The browser's colour scheme changes; JupyterLab's theme follows it."""
+    page.page.emulate_media(color_scheme=scheme)
+    light = "true" if scheme == "light" else "false"
     page.page.wait_for_function(f"() => document.body.dataset.jpThemeLight === '{light}'", timeout=60_000)
-    page.page.wait_for_timeout(500)
+    page.page.wait_for_timeout(500)    # the theme's style sheet applied: for the screenshots
 
 
 def _box(page, title_start):
@@ -231,13 +236,23 @@ def test_exercise_is_a_titled_box_with_its_solution_folded(browser, lab):
         code = solution.locator("pre").first
         assert solution.get_attribute("open") is None and not code.is_visible(), \
             "the solution is shown before it is asked for"
-        admonition = _box(page, "Where this lesson comes from")
-        assert admonition.count() == 1, "the admonition 'Where this lesson comes from' is not a titled box"
+        admonition = _box(page, "ℹ Note: Where this lesson comes from")
+        assert admonition.count() == 1, "the note 'Where this lesson comes from' is not a titled box"
+        # Not colour alone: a warning's title has the icon and the word, an exercise's has neither.
+        warning = _box(page, "⚠ Warning")
+        assert warning.count() >= 2, "the lesson's warnings are not titled '⚠ Warning'"
+        titles = page.page.locator(".jp-RenderedMarkdown blockquote > p:first-child > strong").all_inner_texts()
+        exercises = [t for t in titles if t.startswith("Exercise ")]
+        assert exercises and not any(t.startswith(("⚠", "ℹ")) for t in exercises)
+        assert page.evaluate("() => document.body.dataset.jpThemeLight") == "true", \
+            "JupyterLab is not light in a browser that prefers light"
 
         SCREENSHOTS.mkdir(parents=True, exist_ok=True)
         contrasts = {}
-        for name, light, suffix in (("JupyterLab Light", "true", "light"), ("JupyterLab Dark", "false", "dark")):
-            _theme(page, name, light)
+        for suffix in ("light", "dark"):
+            _scheme(page, suffix)
+            warning.first.scroll_into_view_if_needed()
+            warning.first.screenshot(path=str(SCREENSHOTS / f"jupyterlab-warning-{suffix}.png"))
             admonition.scroll_into_view_if_needed()
             admonition.screenshot(path=str(SCREENSHOTS / f"jupyterlab-admonition-{suffix}.png"))
             exercise.scroll_into_view_if_needed()
@@ -246,7 +261,8 @@ def test_exercise_is_a_titled_box_with_its_solution_folded(browser, lab):
             page.page.locator(".jp-MarkdownCell").filter(has=solution).screenshot(
                 path=str(SCREENSHOTS / f"jupyterlab-solution-folded-{suffix}.png"))
             contrasts[suffix] = {"exercise": exercise.evaluate(_TEXT_CONTRAST),
-                                 "admonition": admonition.evaluate(_TEXT_CONTRAST)}
+                                 "admonition": admonition.evaluate(_TEXT_CONTRAST),
+                                 "warning": warning.first.evaluate(_TEXT_CONTRAST)}
         low = {theme: c for theme, c in contrasts.items() if min(c.values()) < MIN_CONTRAST}
         assert not low, f"boxes whose text contrast is below {MIN_CONTRAST} (WCAG AA): {low}"
 

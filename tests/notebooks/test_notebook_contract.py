@@ -134,8 +134,8 @@ LESSON_CELL_ID = re.compile(r"s(?P<section>\d+)-(?P<number>\d{2})|ex\d+-(stateme
 def test_the_lessons_cell_ids_read_in_order():
     """The lesson's cells are named by section, ``s5-07`` for the seventh
     cell of section 5, in the order they stand (exercises keep their
-    ``exN-part`` names, which the exercise tests pair; the last cell is the
-    summary, then the references): a cell id says where the cell is."""
+    ``exN-part`` names, which the exercise tests pair; the summary and the
+    references cell close it): a cell id says where the cell is."""
     ids = [cell.get("id") for cell in nbformat.read(LESSON, as_version=4).cells]
     bad = [cell_id for cell_id in ids if not LESSON_CELL_ID.fullmatch(cell_id)]
     assert not bad, f"cell ids not of the form s<section>-<NN>: {bad}"

@@ -8,6 +8,7 @@ import importlib.util
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import nbformat
 import pytest
@@ -274,3 +275,26 @@ def test_exercises_are_numbered_across_the_books_pages_as_the_book_numbers_them(
                   for m in re.findall(r"^> \*\*Exercise (\d+) ", cell.source, re.M)]
         assert [int(t) for t in titles] == list(range(number, number + len(titles))), page.name
         number += len(titles)
+
+
+def test_binders_launch_url_opens_the_reader_copy_that_postbuild_writes(tmp_path):
+    """Binder builds the repository, runs its postBuild (as a repo2docker build
+    does, from the repository's root), then opens the URL's urlpath."""
+    for name in ("book", "notebooks", ".ci", "_config.yml", "_toc.yml", "postBuild"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    result = subprocess.run(["bash", "postBuild"], cwd=tmp_path, capture_output=True, text=True,
+                            env={"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin"})
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert (ROOT / "postBuild").stat().st_mode & 0o111, "postBuild is not executable (repo2docker runs it)"
+    url = yaml.safe_load((ROOT / "_config.yml").read_text())["repository"]["url"]
+    owner, repo = url.removeprefix("https://github.com/").split("/")
+    for page in rc.toc_notebooks():
+        docname = page.relative_to(ROOT).with_suffix("").as_posix()
+        launch = rc.binder_url(docname)
+        prefix = f"https://mybinder.org/v2/gh/{owner}/{repo}/main?urlpath=lab/tree/"
+        assert launch.startswith(prefix), launch
+        opened = tmp_path / launch.removeprefix(prefix)
+        assert opened.is_file(), f"Binder would open {opened.relative_to(tmp_path)}, which postBuild did not write"
+        copy = nbformat.read(opened, as_version=4)
+        assert copy.metadata["dq8_reader_copy"]["source"] == page.relative_to(ROOT).as_posix()
+        assert not any(RAW_MYST.search(c.source) for c in copy.cells if c.cell_type == "markdown")
