@@ -791,7 +791,9 @@ _TABLE_WORDS_JS = r"""
     const walker = document.createTreeWalker(table, NodeFilter.SHOW_TEXT);
     for (let node = walker.nextNode(); node; node = walker.nextNode()) {
       if (node.parentElement.closest('mjx-container')) continue;
-      for (const word of node.data.matchAll(/\S+/g)) {
+      // A word: letters between spaces and hyphens (a line may break after
+      // the hyphen of "point-to-plane", never inside "model").
+      for (const word of node.data.matchAll(/[^\s\-\u2010-\u2014]+/g)) {
         const range = document.createRange();
         range.setStart(node, word.index);
         range.setEnd(node, word.index + word[0].length);
