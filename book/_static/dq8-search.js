@@ -42,8 +42,18 @@
     return null;
   };
 
+  // The theme loads searchtools.js (its global Search) on every page, and
+  // sphinx_highlight.js marks the words only where Search is undefined (so
+  // never): on a page that is not the search page, mark them here.
+  const highlightHere = () => {
+    if (typeof SphinxHighlight !== "undefined" && typeof Search !== "undefined") {
+      SphinxHighlight.highlightSearchWords();
+    }
+  };
+
   const install = () => {
-    if (typeof Search === "undefined" || !document.getElementById("search-results")) return;
+    if (!document.getElementById("search-results")) return highlightHere();
+    if (typeof Search === "undefined") return;
     const words = (new URLSearchParams(location.search).get("q") ?? "").trim();
     Search.htmlToText = (htmlString, anchor) => {
       const body = article(htmlString);
