@@ -398,7 +398,7 @@ def test_launch_download_and_repository_buttons(tabs, file):
     if _is_notebook(file):
         # Colab opens the reader copy (plain Markdown, book/_ext/reader_copies.py),
         # which CI publishes on the reader-copies branch, at its path in notebooks/;
-        # Binder opens it in lab/, where the repository's postBuild writes the
+        # Binder opens it in lab/, where the repository's .binder/postBuild writes the
         # copies (tests/notebooks/test_reader_copies.py runs it).
         reader_copy = Path(file).relative_to("notebooks").with_suffix(".ipynb").as_posix()
         binder = (f"https://mybinder.org/v2/gh/{org}/{repo}/{branch}"

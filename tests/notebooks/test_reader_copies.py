@@ -280,12 +280,17 @@ def test_exercises_are_numbered_across_the_books_pages_as_the_book_numbers_them(
 def test_binders_launch_url_opens_the_reader_copy_that_postbuild_writes(tmp_path):
     """Binder builds the repository, runs its postBuild (as a repo2docker build
     does, from the repository's root), then opens the URL's urlpath."""
-    for name in ("book", "notebooks", ".ci", "_config.yml", "_toc.yml", "postBuild"):
+    for name in ("book", "notebooks", ".ci", "_config.yml", "_toc.yml", ".binder"):
         (tmp_path / name).symlink_to(ROOT / name)
-    result = subprocess.run(["bash", "postBuild"], cwd=tmp_path, capture_output=True, text=True,
-                            env={"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin"})
+    result = subprocess.run(["bash", ".binder/postBuild"], cwd=tmp_path, capture_output=True,
+                            text=True, env={"PATH": f"{Path(sys.executable).parent}:/usr/bin:/bin"})
     assert result.returncode == 0, result.stdout + result.stderr
-    assert (ROOT / "postBuild").stat().st_mode & 0o111, "postBuild is not executable (repo2docker runs it)"
+    assert (ROOT / ".binder" / "postBuild").stat().st_mode & 0o111, \
+        "postBuild is not executable (repo2docker runs it)"
+    # repo2docker reads only .binder/ when it exists: the course's pins, on Python 3.11.
+    assert (ROOT / ".binder" / "requirements.txt").read_text().splitlines()[-1] == \
+        "-r ../requirements.txt"
+    assert (ROOT / ".binder" / "runtime.txt").read_text().strip() == "python-3.11"
     url = yaml.safe_load((ROOT / "_config.yml").read_text())["repository"]["url"]
     owner, repo = url.removeprefix("https://github.com/").split("/")
     for page in rc.toc_notebooks():
