@@ -35,6 +35,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from itertools import count
@@ -279,10 +280,17 @@ class Sandbox:
     def __init__(self, enabled=True, limits=Limits()):
         self.enabled, self.limits = enabled, limits
 
-    def run(self, request, submission, folder, time_limit):
+    def run(self, request, submission, folder, time_limit, pass_fds=(), talk=None):
         """Run the runner with ``request`` (a dict) on ``submission`` (a folder,
         copied fresh for this run by the caller); its files go into ``folder``.
-        Never raises for what the submission does."""
+        Never raises for what the submission does.
+
+        :param pass_fds: more of the grader's file descriptors (pipe ends) the
+            runner inherits, with the same numbers.
+        :param talk: called here (no arguments) once the runner has started,
+            while the time limit holds: at the limit the run is killed, its
+            pipes break, and ``talk`` must return then (EOF, BrokenPipeError).
+        """
         folder.mkdir(parents=True)
         uid = fresh_uid() if self.enabled and os.geteuid() == 0 else None
         record_path, info_path, status_path = (folder / "record", folder / "info",
@@ -321,13 +329,15 @@ class Sandbox:
                 process = subprocess.Popen(
                     command, cwd=cwd, env=environment, stdin=subprocess.DEVNULL,
                     stdout=out, stderr=err, start_new_session=True,
-                    pass_fds=(record.fileno(), info.fileno(), status.fileno()))
+                    pass_fds=(record.fileno(), info.fileno(), status.fileno(),
+                              *pass_fds))
             except OSError as error:
                 outcome.start_error = f"the grader could not start the run ({error})"
                 return outcome
             # Hold the run's PID namespace open: while it is held, its inode
             # names this run's processes only (a freed one is reused).
             held = self._hold_namespace(process, info_path, start + time_limit)
+            talking = self._talk(talk, start + time_limit)
             try:
                 try:
                     process.wait(timeout=max(0.0, start + time_limit - time.monotonic()))
@@ -347,6 +357,8 @@ class Sandbox:
             finally:
                 if held is not None:
                     os.close(held[0])
+                if talking is not None:
+                    talking.join(30)   # its pipes are broken now: it ends at once
         limit = self.limits.file_size
         outcome.stdout, cut_out = read_capped(folder / "stdout", limit)
         outcome.stderr, cut_err = read_capped(folder / "stderr", limit)
@@ -377,6 +389,18 @@ class Sandbox:
             found = os.fstat(fd)
             return fd, found.st_dev, found.st_ino
         return None
+
+    @staticmethod
+    def _talk(talk, deadline):
+        """``talk()`` in a thread of its own, waited for until the deadline;
+        the thread, or None. If it still talks then, the time limit kills
+        the run below, which breaks its pipes, and it is waited for again."""
+        if talk is None:
+            return None
+        thread = threading.Thread(target=talk, daemon=True)
+        thread.start()
+        thread.join(max(0.0, deadline - time.monotonic()))
+        return thread
 
     @staticmethod
     def _count(process, held, uid):
