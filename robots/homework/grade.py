@@ -10,20 +10,25 @@ one JSON and one text report per submission and, with ``--each``,
 
 How a submission is graded:
 
-1. It is taken in (``submissions.py``): copied fresh, without links or
-   bytecode, a zip checked before it is extracted.
+1. It is taken in (``submissions.py``): copied fresh, without links,
+   bytecode or tool folders, a zip checked before it is extracted.
 2. The grader draws inputs the submission cannot know (``draw_inputs``):
    configurations for the model, four targets for each part, and a cube, a
    sphere, a VFI gain and configurations for the constraint checks.
-3. Three runs (``runner.py``), each in its own sandbox (``sandbox.py``) with
-   a time limit: the model at the grader's configurations; part 1 and
-   part 2, each: its parameters, its constraint rows at the grader's
-   configurations (and part 1's planes), ``simulate()`` on the homework's
-   targets and on the grader's, and its script with ``--figures DIR``.
-4. Everything is judged here from the joint trajectories and the rows, with
-   the grader's own kinematics (``geometry.py``) and its own statement of
-   the homework's numbers; nothing the submission reports about itself is
-   trusted. Every threshold comes from
+3. Three runs of ``runner.py``, each in its own sandbox (``sandbox.py``)
+   with a time limit, which answer the grader's calls over two pipes
+   (:class:`Conversation`): the model at the grader's configurations; for
+   each part its parameters, its constraint rows at the grader's
+   configurations (and part 1's planes), then one call per step of the
+   grader's own control loop (:func:`integrate`: the student's pose,
+   Jacobian and rows at q, the grader's QP and q_{k+1} = q_k + tau u), on
+   the homework's targets and on the grader's, and last its script with
+   ``--figures DIR``. The grader's inputs are arguments of these calls and
+   nothing else; every answer is validated before it is used.
+4. Everything is judged here from the grader's own runs, with its own
+   kinematics (``geometry.py``); the figures' curves are compared with what
+   the grader computes for the same run. Nothing the submission's process
+   says about a trajectory is believed. Every threshold comes from
    ``notebooks/solutions/homework_tolerances.py``, which the homework's
    statement quotes.
 """
@@ -35,6 +40,7 @@ import shutil
 import signal
 import sys
 import tempfile
+import textwrap
 import threading
 import traceback
 import unicodedata
@@ -153,68 +159,348 @@ def draw_inputs(seed=None):
     )
 
 
-def requests(inputs):
-    """What each of the three runs is asked (the runner's request, less the
-    paths and limits that the sandbox adds)."""
-    robot = {"dh": [list(row) for row in hw.DH_TABLE], "shaft": hw.SHAFT_LENGTH}
+def row_shapes(inputs):
+    """The grader's own cube and sphere for the row checks, as call arguments."""
     faces = hw.cube_faces(*inputs.row_cube)
-    rows = {"configurations": inputs.row_configurations.tolist(),
-            "vfi_gain": inputs.row_vfi_gain}
-    return {
-        "model": {"kind": "model",
-                  "configurations": inputs.model_configurations.tolist()},
-        "plane": {"kind": "plane", "robot": robot,
-                  "targets": inputs.plane_targets.tolist(),
-                  "rows": dict(rows, planes=[(name, n.tolist(), offset)
-                                             for name, n, offset in faces])},
-        "sphere": {"kind": "sphere", "robot": robot,
-                   "targets": inputs.sphere_targets.tolist(),
-                   "rows": dict(rows, centre=inputs.row_sphere[0].tolist(),
-                                radius=inputs.row_sphere[1])},
-    }
+    return {"plane": {"planes": [(name, n.tolist(), offset) for name, n, offset in faces],
+                      "vfi_gain": inputs.row_vfi_gain},
+            "sphere": {"centre": inputs.row_sphere[0].tolist(),
+                       "radius": inputs.row_sphere[1], "vfi_gain": inputs.row_vfi_gain}}
+
+
+def homework_shape(kind, vfi_gain):
+    """The homework's own cube or sphere (the statement's), with the
+    student's VFI gain: what the grader's control loop is constrained by."""
+    if kind == "plane":
+        return {"planes": [(name, n.tolist(), offset) for name, n, offset in
+                           hw.cube_faces(hw.CUBE_CENTRE, hw.CUBE_HALF_SIDE)],
+                "vfi_gain": vfi_gain}
+    return {"centre": hw.SPHERE_CENTRE.tolist(), "radius": hw.SPHERE_RADIUS,
+            "vfi_gain": vfi_gain}
 
 
 # ------------------------------------------------------------- the runs --
 
 SIGNALS = {signal.SIGXCPU: "cpu", signal.SIGXFSZ: "file_size"}
+#: The longest answer the grader reads [bytes] (the figures' curves are the
+#: largest, about 1 MB); a longer line is not an answer.
+MAX_ANSWER = 16 << 20
+#: The most constraint rows an answer may hold (the homework needs 6 or 1).
+MAX_ROWS = 64
+
+
+class Invalid(ValueError):
+    """An answer of the submission that the grader cannot use: why."""
+
+
+def failure_record(text):
+    return {"ok": False, "values": None, "error": {"error": text, "where": None,
+                                                   "limit": None}}
+
+
+class Conversation:
+    """The grader's ends of the two pipes to one run's runner: calls out,
+    answers in, one JSON line each. An answer is the line that carries the
+    call's number; any other line (written by the submission to the pipe
+    behind the runner's back) is counted as a stray and never used."""
+
+    def __init__(self):
+        self.calls_read, self.calls_write = os.pipe()
+        self.answers_read, self.answers_write = os.pipe()
+        self.number, self.strays, self.runner_error = 0, 0, None
+        self.calls = self.answers = None
+
+    def runner_fds(self):
+        return {"calls_fd": self.calls_read, "answers_fd": self.answers_write}
+
+    def open(self):
+        """Once the runner has started: close its ends here (so that its end
+        is seen as EOF), and wait for its first line."""
+        self._close_runner_ends()
+        self.calls = os.fdopen(self.calls_write, "wb", buffering=0)
+        self.answers = os.fdopen(self.answers_read, "rb")
+        return self.receive(0) is not None
+
+    def _close_runner_ends(self):
+        for fd in (self.calls_read, self.answers_write):
+            try:
+                os.close(fd)
+            except OSError:
+                pass        # closed already
+        self.calls_read = self.answers_write = -1
+
+    def close(self):
+        self._close_runner_ends()
+        if self.calls is None:       # never opened: the run did not start
+            for fd in (self.calls_write, self.answers_read):
+                os.close(fd)
+        for handle in (self.calls, self.answers):
+            if handle is not None:
+                try:
+                    handle.close()
+                except OSError:
+                    pass
+
+    def receive(self, number):
+        """The answer numbered ``number``, or None when the run has ended."""
+        while True:
+            try:
+                line = self.answers.readline(MAX_ANSWER + 1)
+            except OSError:
+                return None
+            if not line:
+                return None
+            try:
+                record = json.loads(line) if len(line) <= MAX_ANSWER else None
+            except ValueError:
+                record = None
+            if (isinstance(record, dict) and record.get("id") == -1
+                    and isinstance(record.get("error"), dict)):
+                self.runner_error = str(record["error"].get("error"))
+                return None
+            if (not isinstance(record, dict) or record.get("id") != number
+                    or not isinstance(record.get("ok"), bool)
+                    or not (record["ok"] or isinstance(record.get("error"), dict))):
+                self.strays += 1
+                continue
+            return record
+
+    def call(self, name, **args):
+        """The runner's answer to ``name(**args)``, or None if the run ended."""
+        self.number += 1
+        line = json.dumps({"id": self.number, "call": name, "args": args}) + "\n"
+        try:
+            self.calls.write(line.encode())
+        except OSError:         # BrokenPipeError: the run has ended
+            return None
+        return self.receive(self.number)
+
+
+def numbers(values, shape, what):
+    """``values`` as a finite float array of ``shape`` (None: any length
+    there), or Invalid saying what is wrong."""
+    try:
+        found = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise Invalid(f"{what} is not an array of numbers") from None
+    if found.ndim != len(shape) or any(want is not None and got != want
+                                       for got, want in zip(found.shape, shape)):
+        expected = "(" + ", ".join("n" if want is None else str(want) for want in shape) + ")"
+        raise Invalid(f"{what} has shape {found.shape}, expected {expected}")
+    bad = ~np.isfinite(found)
+    if bad.any():
+        raise Invalid(f"{what} holds NaN or infinite values ({int(bad.sum())} of {bad.size})")
+    return found
+
+
+def step_answer(values):
+    """(x, J, W, w) of a step's answer, validated, or Invalid."""
+    if not isinstance(values, dict):
+        raise Invalid("the answer is not the runner's (x, J, W, w)")
+    x = numbers(values.get("x"), (8,), "fkm(q)")
+    J = numbers(values.get("J"), (8, 6), "pose_jacobian(q)")
+    W = np.asarray(values.get("W") if values.get("W") is not None else [], dtype=object)
+    if W.size == 0:
+        W = np.zeros((0, 6))
+    elif W.ndim == 1:
+        W = numbers([values["W"]], (1, 6), "the constraint's W")
+    else:
+        W = numbers(values["W"], (None, 6), "the constraint's W")
+    if len(W) > MAX_ROWS:
+        raise Invalid(f"the constraint's W has {len(W)} rows (at most {MAX_ROWS})")
+    w = numbers(np.ravel(values.get("w") if values.get("w") is not None else []),
+                (len(W),), "the constraint's w (one entry per row of W)")
+    return x, J, W, w
+
+
+def hamilton(a, left=True):
+    """The 4x4 matrix of the quaternion product by ``a``: ``a b`` (left) or
+    ``b a`` (not left) is that matrix times ``b``."""
+    w, x, y, z = a
+    if left:
+        return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+    return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
+
+
+CONJUGATE = np.diag([1.0, -1.0, -1.0, -1.0])
+
+
+def translation_and_jacobian(x, J):
+    """The translation t = 2 D(x) P(x)* of a pose (8 coefficients) and its
+    Jacobian (4x6) from the pose's Jacobian J (8x6): DQ_Kinematics'
+    translation_jacobian, in plain numpy (a step calls it, and it is the
+    grader's own arithmetic)."""
+    primary, dual = x[:4], x[4:]
+    t = 2.0 * hamilton(dual) @ (CONJUGATE @ primary)
+    Jt = 2.0 * (hamilton(CONJUGATE @ primary, left=False) @ J[4:]
+                + hamilton(dual) @ CONJUGATE @ J[:4])
+    return t, Jt
+
+
+def control_signal(x, J, W, w, target, parameters):
+    """The grader's own step of the homework's controller: the translation
+    QP min |J_t u + eta (t - t_d)|^2 + lambda^2 |u|^2 subject to W u <= w,
+    as DQ_ClassicQPController poses it, solved with quadprog."""
+    import quadprog
+
+    gain, damping, _ = parameters
+    t, Jt = translation_and_jacobian(x, J)
+    error = t - np.r_[0.0, target]
+    H = Jt.T @ Jt + damping * np.eye(6)
+    f = gain * Jt.T @ error
+    try:
+        return quadprog.solve_qp(H, -f, -W.T, -w)[0]
+    except ValueError as error:
+        raise Invalid(f"the QP with these rows has no solution (quadprog: {error})") from None
+
+
+def integrate(conversation, runs, parameters):
+    """The grader's own runs of the task, side by side, one per list of
+    targets in ``runs``: q(0) the homework's, then q_{k+1} = q_k + tau u_k,
+    u_k from :func:`control_signal` with the student's pose, Jacobian and
+    rows at q_k (one call a step for all the runs still going). A record
+    {ok, values: q, error} per run; None if the run ended on the way (the
+    Run says why) or its answers were tampered with (``TAMPERED``)."""
+    samples = [[hw.INITIAL_Q.copy()] for _ in runs]
+    records = [None] * len(runs)
+    for k in range(len(hw.SEGMENT_ENDS) * hw.STEPS_PER_TARGET):
+        going = [n for n, record in enumerate(records) if record is None]
+        if not going:
+            break
+        before = conversation.strays
+        answer = conversation.call("steps", configurations=[samples[n][-1].tolist()
+                                                            for n in going])
+        if answer is None:
+            return [record for record in records]
+        if conversation.strays > before:
+            return [record or failure_record(TAMPERED) for record in records]
+        when = f"at t = {hw.TAU * k:.2f} s"
+        values = answer.get("values") if answer["ok"] else None
+        if not isinstance(values, list) or len(values) != len(going):
+            error = answer.get("error") or {"error": "the answer is not the runner's"}
+            for n in going:
+                records[n] = {"ok": False, "values": None, "error": error}
+            break
+        for n, one in zip(going, values):
+            target = runs[n][k // hw.STEPS_PER_TARGET]
+            if isinstance(one, dict) and isinstance(one.get("error"), dict):
+                error = dict(one["error"], error=f"{when}: {one['error'].get('error')}")
+                records[n] = {"ok": False, "values": None, "error": error}
+                continue
+            try:
+                u = control_signal(*step_answer(one.get("values") if isinstance(one, dict)
+                                                else None), target, parameters)
+            except Invalid as why:
+                records[n] = failure_record(f"{when}: {why}")
+                continue
+            samples[n].append(samples[n][-1] + hw.TAU * u)
+    return [record or {"ok": True, "values": np.array(q), "error": None}
+            for record, q in zip(records, samples)]
+
+
+def parameters_of(record):
+    """The student's (gain, damping, VFI gain), validated, or Invalid."""
+    gain, damping, vfi_gain = numbers(record["values"], (3,), "DEFAULTS")
+    if not (gain > 0 and damping > 0 and vfi_gain > 0):
+        raise Invalid(f"DEFAULTS must hold three numbers > 0 (gain {gain:g}, damping "
+                      f"{damping:g}, VFI gain {vfi_gain:g}): the QP needs them")
+    return gain, damping, vfi_gain
+
+
+def talk_model(conversation, results, inputs):
+    """The calls of the model's run: its kinematics at the grader's configurations."""
+    if not conversation.open():
+        return
+    for name, args in (("import", {}), ("kinematics", {}),
+                       ("fkm", {"configurations": inputs.model_configurations.tolist()}),
+                       ("frames", {"configurations": inputs.model_configurations.tolist()})):
+        record = conversation.call(name, **args)
+        if record is None:
+            return
+        results[name] = record
+        if not record["ok"] and name in ("import", "kinematics"):
+            break
+    conversation.call("end")
+
+
+def talk_part(kind, conversation, results, inputs):
+    """The calls of a part's run: its parameters, its rows at the grader's
+    configurations, the grader's own two runs of the task (on the homework's
+    targets and on the grader's), and its script for the figures."""
+    if not conversation.open():
+        return
+
+    def ask(name, **args):
+        before = conversation.strays
+        record = conversation.call(name, **args)
+        if record is not None and conversation.strays > before:
+            record = failure_record(TAMPERED)
+        if record is not None:
+            results[name] = record
+        return record
+
+    record = ask("import")
+    if record is None or not record["ok"]:
+        return conversation.call("end")
+    record = ask("parameters")
+    parameters = None
+    if record is not None and record["ok"]:
+        try:
+            parameters = parameters_of(record)
+        except Invalid as why:
+            results["parameters"] = failure_record(str(why))
+    if kind == "plane":
+        ask("planes")
+    ask("rows", robot={"dh": [list(row) for row in hw.DH_TABLE], "shaft": hw.SHAFT_LENGTH},
+        configurations=inputs.row_configurations.tolist(), **row_shapes(inputs)[kind])
+    if parameters is None:
+        why = results.get("parameters", failure_record("no DEFAULTS"))["error"]["error"]
+        for name in ("simulate", "hidden"):
+            results[name] = failure_record(f"not run: {why}")
+    elif ask("loop", **homework_shape(kind, parameters[2])) is not None:
+        if not results["loop"]["ok"]:
+            for name in ("simulate", "hidden"):
+                results[name] = results["loop"]
+        else:
+            homework = hw.PLANE_TARGETS if kind == "plane" else hw.SPHERE_TARGETS
+            hidden = inputs.plane_targets if kind == "plane" else inputs.sphere_targets
+            found = integrate(conversation, [homework, hidden], parameters)
+            for name, record in zip(("simulate", "hidden"), found):
+                if record is not None:
+                    results[name] = record
+            if None in found:
+                return
+    ask("figures")
+    conversation.call("end")
+
+
+TAMPERED = ("its answers were written to by something other than the grader's "
+            "runner (lines that answer no call): this run is not graded")
 
 
 class Run:
-    """One sandboxed run, read: its steps, and why it stopped if it did."""
+    """One sandboxed run, read: the answers the grader used and its own
+    runs of the task, and why the run stopped if it did."""
 
-    def __init__(self, kind, outcome, limits, time_limit, submission_path=None):
+    def __init__(self, kind, outcome, limits, time_limit, results, conversation,
+                 submission_path=None):
         self.kind, self.outcome, self.limits = kind, outcome, limits
         self.time_limit = time_limit
-        self.steps, self.problem = {}, None
+        self.steps, self.problem = results, None
+        self.strays = conversation.strays
         self._replace = submission_path
-        tampered = outcome.malformed > 0
-        for record in outcome.records:
-            name = record.get("step") if isinstance(record, dict) else None
-            if not isinstance(name, str) or name in self.steps:
-                tampered = True
-                continue
-            self.steps[name] = record
-        output = outcome.stdout + "\n" + outcome.stderr
         if outcome.start_error:
             self.problem = outcome.start_error
-        elif "runner" in self.steps:
+        elif conversation.runner_error:
             self.problem = (f"the grader's runner failed "
-                            f"({last_line(str(self.steps['runner'].get('error')))}); "
+                            f"({last_line(conversation.runner_error)}); "
                             f"please report it with the submission")
-        elif tampered:
-            self.problem = ("its record was written to by something other than the "
-                            "grader's runner (a step recorded twice, or a line that "
-                            "is not the runner's): the run is not graded")
-        elif "Traceback (most recent call last)" in output:
-            self.problem = (f"the submission printed a traceback: "
-                            f"{self.text(last_line(outcome.stderr) or last_line(outcome.stdout))}")
 
     def text(self, text):
         """Text from the run, without the no-sandbox scratch path of the copy."""
         if self._replace:
             text = text.replace(self._replace, sandbox.SUBMISSION)
         return text
-
     def stopped(self):
         """Why the run ended before a step it did not record."""
         outcome = self.outcome
@@ -246,17 +532,34 @@ class Run:
             return f"the run ended after its output reached {self.limits.words('file_size')}"
         return f"the run ended (exit status {code}) before it got there"
 
+    #: Set on a part's run when the model failed: {error text: what to say}.
+    model_failure = None
+
+    @property
+    def label(self):
+        return "the model" if self.kind == "model" else manifest.PARTS[self.kind].label
+
+    def import_failure(self):
+        """Why importing this run's files failed (said once, in a note), or None."""
+        imported = self.steps.get("import")
+        if self.problem or imported is None or imported.get("ok"):
+            return None
+        return self.failure(imported)
+
     def value(self, step):
         """(values, None) if ``step`` worked, else (None, why)."""
         if self.problem:
             return None, self.problem
-        imported = self.steps.get("import")
-        if imported is not None and not imported.get("ok") and step != "import":
-            return None, f"importing the submission failed: {self.failure(imported)}"
+        if self.import_failure() and step != "import":
+            return None, f"not run: importing {self.label}'s files failed (see the note above)"
         record = self.steps.get(step)
         if record is None:
             return None, self.stopped()
         if not record.get("ok"):
+            text = str((record.get("error") or {}).get("error", ""))
+            if self.model_failure and self.model_failure in text:
+                return None, ("not run: VS050RobotDH.kinematics() failed (see criterion "
+                              "1)")
             return None, self.failure(record)
         return record.get("values"), None
 
@@ -308,28 +611,42 @@ def not_finite(values, what):
 # ----------------------------------------------------------- the criteria --
 
 def trajectory(part_run, step, label):
-    """(q, None) if ``step`` gave a trajectory of the task's shape, else (None, why)."""
-    call = "simulate()" if step == "simulate" else "simulate(targets=...)"
+    """(q, None): the grader's own run of the task (``step``: "simulate" on
+    the homework's targets, "hidden" on the grader's), else (None, why)."""
     values, why = part_run.value(step)
     if why:
-        return None, f"{call} ({label}) failed: {why}"
-    try:
-        q = array(values, f"{call}.q")
-    except ValueError as error:
-        return None, str(error)
-    if q.shape != (hw.SAMPLES, 6):
-        return None, (f"wrong interface: {call}.q has shape {q.shape}, expected "
-                      f"({hw.SAMPLES}, 6): q(0) and the state after each of the "
-                      f"4 x {hw.STEPS_PER_TARGET} steps of tau = {hw.TAU} s")
-    why = not_finite(q, f"{call}.q")
-    if why:
-        return None, why
-    off = np.abs(q[0] - hw.INITIAL_Q)
-    joint = int(np.argmax(off))
-    if off[joint] > tolerances.Q0_TOLERANCE:
-        return None, (f"q[0] is not the homework's q(0): joint {joint + 1} differs by "
-                      f"{off[joint]:.2e} rad (allowed {tolerances.Q0_TOLERANCE:g} rad)")
-    return q, None
+        return None, f"the grader's run on {label} failed: {why}"
+    return values, None
+
+
+def expected_ends(kind, targets):
+    """Where each segment should end: the cube's point nearest the target
+    (part 1), the target itself (part 2)."""
+    if kind == "plane":
+        return np.clip(targets, hw.CUBE_CENTRE - hw.CUBE_HALF_SIDE,
+                       hw.CUBE_CENTRE + hw.CUBE_HALF_SIDE)
+    return np.asarray(targets, dtype=float)
+
+
+#: A run approaches its targets when each segment ends within the end-point
+#: tolerance of where it should, or at most this fraction as far from it
+#: as it started. A run that does not earns no criterion about its motion.
+APPROACH_FRACTION = 0.5
+
+
+def approach_problem(kind, q, targets):
+    """Why the run ``q`` does not approach its targets, or None."""
+    tips = hw.shaft(q)[1]
+    ends = expected_ends(kind, targets)
+    starts = np.r_[0, hw.SEGMENT_ENDS[:-1]]
+    for segment, (start, end, point) in enumerate(zip(starts, hw.SEGMENT_ENDS, ends)):
+        before = np.linalg.norm(tips[start] - point)
+        after = np.linalg.norm(tips[end] - point)
+        if after > tolerances.END_POINT_TOLERANCE and after > APPROACH_FRACTION * before:
+            return (f"the tip does not approach its targets (segment {segment + 1} starts "
+                    f"{1e3 * before:.1f} mm and ends {1e3 * after:.1f} mm from where it "
+                    f"should end), so nothing about its motion is judged")
+    return None
 
 
 def both_runs(part_run, inputs_targets, judge):
@@ -343,6 +660,10 @@ def both_runs(part_run, inputs_targets, judge):
         if why:
             verdicts.append((False, why))
             continue
+        why = approach_problem(part_run.kind, q, targets)
+        if why:
+            verdicts.append((False, f"{label}: {why}"))
+            continue
         passed, text = judge(q, targets)
         verdicts.append((passed, f"{label}: {text}"))
     passed = all(ok for ok, _ in verdicts)
@@ -352,9 +673,6 @@ def both_runs(part_run, inputs_targets, judge):
 
 def check_model(model_run, inputs):
     values, why = model_run.value("kinematics")
-    if why:
-        return False, f"VS050RobotDH.kinematics() failed: {why}"
-    values, why = model_run.value("dimension")
     if why:
         return False, f"VS050RobotDH.kinematics() failed: {why}"
     if values != 6:
@@ -614,9 +932,74 @@ def check_sphere_targets(sphere_run, inputs):
         hw.shaft(q)[1], targets, "the target"))
 
 
+#: A figure's curve shows one of the grader's signals when it is within this
+#: fraction of the signal's largest magnitude of it at every sample, the
+#: signal in metres or in millimetres; a constant signal is matched by a
+#: constant curve.
+FIGURE_TOLERANCE = 0.01
+UNITS = (1.0, 1e3)
+
+
+def figure_signals(kind, q):
+    """What the figures must show, as the grader computes it for its own run
+    ``q`` on the homework's targets: {shows: [(name, signal per sample)]}."""
+    flange, tips, direction = hw.shaft(q)
+    targets = hw.PLANE_TARGETS if kind == "plane" else hw.SPHERE_TARGETS
+    tracked = np.minimum(np.arange(len(q)) // hw.STEPS_PER_TARGET, len(targets) - 1)
+    error = tips - targets[tracked]
+    signals = {"task error": [(f"the task error's {axis} component", error[:, n])
+                              for n, axis in enumerate("xyz")]
+               + [("the task error's norm", np.linalg.norm(error, axis=1))]}
+    if kind == "plane":
+        signals["faces"] = [(f"face {name}", column) for name, column in
+                            zip(hw.CUBE_FACE_NAMES, hw.cube_distances(tips).T)]
+    else:
+        distance = np.linalg.norm(np.cross(hw.SPHERE_CENTRE - tips, direction), axis=1)
+        signals["shaft distance"] = [("the shaft's distance to the centre", distance),
+                                     ("the shaft's distance to the sphere",
+                                      distance - hw.SPHERE_RADIUS)]
+    return signals
+
+
+def shows(curve, signal):
+    """Whether ``curve`` (y values, None for a gap) draws ``signal`` (one
+    value per sample; a curve of one fewer point is compared to its start)."""
+    y = np.array([np.nan if v is None else v for v in curve], dtype=float)
+    if len(y) not in (len(signal), len(signal) - 1) or not np.isfinite(y).all():
+        return False
+    for unit in UNITS:
+        expected = unit * signal[:len(y)]
+        allowed = FIGURE_TOLERANCE * max(np.abs(expected).max(), 1e-6 * unit)
+        if np.abs(y - expected).max() <= allowed:
+            return True
+    return False
+
+
+def judge_figure(figure, axes, signals):
+    """(passed, text) for one figure: its plots against the grader's signals."""
+    wanted = signals[figure.shows]
+    matched = []        # per axes, the signals one of its curves draws
+    for curves in axes:
+        found = {name for name, signal in wanted
+                 if any(shows(curve, signal) for curve in curves if isinstance(curve, list))}
+        if found:
+            matched.append(found)
+    shown = set().union(*matched) if matched else set()
+    needs_all = figure.shows == "faces"
+    if len(matched) >= figure.curves and (not needs_all or len(shown) == len(wanted)):
+        return True, f"{figure.name} ({len(matched)} plot(s) showing {figure.what})"
+    what = (f"{len(matched)} plot(s) draw {figure.what} as the grader computes it for "
+            f"your parameters on the homework's targets, it needs {figure.curves}")
+    if needs_all and len(shown) < len(wanted):
+        what += " (one per face; not shown: " + ", ".join(
+            name for name, _ in wanted if name not in shown) + ")"
+    return False, (f"{figure.name}: {what} (a curve of one point per sample, within "
+                   f"{FIGURE_TOLERANCE:.0%} of its largest value, in m or mm; lines, "
+                   f"steps or scatter points)")
+
+
 def check_figures(part_runs):
     problems, written = [], []
-    least = tolerances.FIGURE_POINTS
     for part_run in part_runs:
         part = manifest.PARTS[part_run.kind]
         values, why = part_run.value("figures")
@@ -624,30 +1007,32 @@ def check_figures(part_runs):
             problems.append(f"{part.label}: python {part.script} --figures DIR "
                             f"failed: {why}")
             continue
-        saved, files = values.get("saved", {}), values.get("files", {})
+        q, why = trajectory(part_run, "simulate", "the homework's targets")
+        homework = hw.PLANE_TARGETS if part_run.kind == "plane" else hw.SPHERE_TARGETS
+        why = why or approach_problem(part_run.kind, q, homework)
+        if why:
+            problems.append(f"{part.label}: the figures are not judged: {why}")
+            continue
+        signals = figure_signals(part_run.kind, q)
+        saved = values.get("saved", {}) if isinstance(values, dict) else {}
+        files = values.get("files", {}) if isinstance(values, dict) else {}
         for figure in part.figures:
-            found = files.get(figure.name)
-            if not found or not found.get("size"):
+            found = files.get(figure.name) if isinstance(files, dict) else None
+            if not isinstance(found, dict) or not found.get("size"):
                 problems.append(f"{part.label}: {figure.name} was not written")
                 continue
             if not found.get("png"):
                 problems.append(f"{part.label}: {figure.name} is not a PNG image")
                 continue
-            if figure.name not in saved:
+            axes = saved.get(figure.name) if isinstance(saved, dict) else None
+            if not isinstance(axes, list):
                 problems.append(f"{part.label}: {figure.name} was not written by "
                                 f"matplotlib's savefig")
                 continue
-            curves = sum(1 for lines in saved[figure.name]
-                         if any(points >= least and finite >= least and spread > 0
-                                for points, finite, spread in lines))
-            if curves < figure.curves:
-                problems.append(
-                    f"{part.label}: {figure.name} has {curves} plot(s) with a curve of "
-                    f"one point per sample (at least {least} finite points, not all "
-                    f"equal), it needs {figure.curves}"
-                    + (" (one per plane)" if figure.curves == 6 else ""))
-                continue
-            written.append(f"{figure.name} ({curves} plot(s) with a full curve)")
+            passed, text = judge_figure(figure, [a for a in axes if isinstance(a, list)],
+                                        signals)
+            (written if passed else problems).append(
+                text if passed else f"{part.label}: {text}")
     if problems:
         return False, "; ".join(problems)
     return True, "wrote " + ", ".join(written)
@@ -659,6 +1044,8 @@ def check_smooth(part_runs):
     for part_run in part_runs:
         label = manifest.PARTS[part_run.kind].label
         q, why = trajectory(part_run, "simulate", "the homework's targets")
+        homework = hw.PLANE_TARGETS if part_run.kind == "plane" else hw.SPHERE_TARGETS
+        why = why or approach_problem(part_run.kind, q, homework)
         if why:
             problems.append(f"{label}: {why}")
             continue
@@ -700,6 +1087,12 @@ def all_failed(reason):
              "reason": printable(reason)} for number, key, description in CRITERIA]
 
 
+#: How often Python's threads may take turns [s]. Each step of a run's loop
+#: waits for an answer and then needs the interpreter at once; at Python's
+#: 5 ms a step would wait for the other run's thread that long.
+SWITCH_INTERVAL = 1e-4
+
+
 def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True,
           seed=None, slots=None):
     """Grade one submission (folder or zip); returns the report as a dict.
@@ -718,6 +1111,7 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         if why:
             raise SandboxUnavailable(f"{why}: {sandbox.INSTALL}")
     inputs = draw_inputs(seed)
+    sys.setswitchinterval(SWITCH_INTERVAL)
     report = {"submission": printable(path), "sandboxed": sandboxed,
               "warnings": [] if sandboxed else [sandbox.NO_SANDBOX_WARNING],
               "notes": [], "inputs": inputs.summary(), "runs": {}}
@@ -737,19 +1131,37 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         if missing:
             report["notes"].append(f"missing files: {', '.join(missing)}")
         box = sandbox.Sandbox(enabled=sandboxed)
-        asked = requests(inputs)
 
         def one(kind):
             copy = scratch / kind / "submission"
             shutil.copytree(intake.folder, copy)     # a fresh copy for each run
-            with slots:
-                outcome = box.run(asked[kind], copy, scratch / kind / "run", time_limit)
-            return Run(kind, outcome, box.limits, time_limit,
+            conversation, results = Conversation(), {}
+            if kind == "model":
+                talk = lambda: talk_model(conversation, results, inputs)  # noqa: E731
+            else:
+                talk = lambda: talk_part(kind, conversation, results, inputs)  # noqa: E731
+            fds = conversation.runner_fds()
+            try:
+                with slots:
+                    outcome = box.run(dict(kind=kind, **fds), copy, scratch / kind / "run",
+                                      time_limit, pass_fds=tuple(fds.values()), talk=talk)
+            finally:
+                conversation.close()
+            return Run(kind, outcome, box.limits, time_limit, results, conversation,
                        None if sandboxed else str(copy))
 
         with ThreadPoolExecutor(max_workers=min(jobs, len(KINDS))) as pool:
             runs = dict(zip(KINDS, pool.map(one, KINDS)))
         report["runs"] = {kind: run.summary() for kind, run in runs.items()}
+        for run in runs.values():
+            why = run.import_failure()
+            if why:
+                report["notes"].append(f"{run.label}: importing its files failed: {why}")
+        kinematics = runs["model"].steps.get("kinematics")
+        if kinematics is not None and not kinematics.get("ok"):
+            text = str((kinematics.get("error") or {}).get("error", ""))
+            for run in (runs["plane"], runs["sphere"]):
+                run.model_failure = text or None
         note = parameter_note([runs["plane"], runs["sphere"]])
         if note:
             report["notes"].append(note)
@@ -799,13 +1211,24 @@ def grader_failure(path, error):
     return finish(report)
 
 
+#: The width of the printed report [columns].
+REPORT_WIDTH = 100
+
+
+def wrapped(head, text):
+    """``head`` then ``text``, wrapped to REPORT_WIDTH, later lines indented
+    under the text."""
+    return textwrap.fill(printable(text), REPORT_WIDTH, initial_indent=head,
+                         subsequent_indent=" " * len(head), break_on_hyphens=False)
+
+
 def format_report(report):
     lines = [f"DQ8 homework: {report['submission']}"]
-    lines += [printable(text) for text in report.get("warnings", [])]
-    lines += [f"note: {printable(text)}" for text in report.get("notes", [])]
+    lines += [wrapped("", text) for text in report.get("warnings", [])]
+    lines += [wrapped("note: ", text) for text in report.get("notes", [])]
     for c in report["criteria"]:
-        lines.append(f"{'PASS' if c['passed'] else 'FAIL'}  {c['number']:>2} "
-                     f"{c['key']:<15}{printable(c['reason'])}")
+        lines.append(wrapped(f"{'PASS' if c['passed'] else 'FAIL'}  {c['number']:>2} "
+                             f"{c['key']:<15}", c["reason"]))
     lines.append(f"{report['passed']}/{report['total']} criteria passed")
     if "inputs" in report:
         lines.append(f"(the grader's own inputs were drawn with --seed {report['inputs']['seed']})")

@@ -35,6 +35,7 @@ class Figure:
     name: str          #: the PNG file's name
     curves: int        #: how many axes must each show a curve of one point per sample
     what: str          #: what it shows
+    shows: str = "task error"   #: which of the grader's signals its curves must show
 
 
 @dataclass(frozen=True)
@@ -55,11 +56,11 @@ PARTS = {
     "plane": Part("plane", "part 1", "vs050_plane_constraints", (
         Figure("vs050_plane_task_error.png", 1, "the task error"),
         Figure("vs050_plane_distances.png", 6, "the tip's distance to each plane, "
-               "one subplot per plane"))),
+               "one subplot per plane", "faces"))),
     "sphere": Part("sphere", "part 2", "vs050_entry_sphere_constraint", (
         Figure("vs050_sphere_task_error.png", 1, "the task error"),
         Figure("vs050_sphere_shaft_distance.png", 1, "the shaft's distance to the "
-               "sphere's centre"))),
+               "sphere's centre", "shaft distance"))),
 }
 
 #: Every file of a submission, in the starter's layout.

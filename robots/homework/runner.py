@@ -1,23 +1,28 @@
 """Runs one part of a homework submission for the grader, in its own process
 (inside the sandbox): ``python -I -B runner.py REQUEST``.
 
-REQUEST is a JSON file from ``robots.homework.grade``: the part (``model``,
-``plane`` or ``sphere``), where the submission is, the limits, and the
-inputs the grader chose (configurations, targets, a cube and a sphere of its
-own). The runner first sets the limits (and, as root in the sandbox, becomes
-an unprivileged user, so that the process limit holds), then imports the
-submission's files (its folder first on the path; ``-I`` keeps this file's
-folder off it) and calls what the homework names, one step at a time.
+REQUEST is a JSON file from ``robots.homework.sandbox``: which run this is
+(``model``, ``plane`` or ``sphere``), where the submission is, the limits,
+and the numbers of two pipes. It holds none of the grader's inputs. The
+runner sets the limits (and, as root in the sandbox, becomes an unprivileged
+user, so that the process limit holds), puts the submission's folder first
+on the path (``-I`` keeps this file's folder off it), says it is ready, and
+then answers the grader's calls, one JSON line each way:
 
-Each step's result (the values, or the exception and where the submission
-raised it) is written to the record channel, a file descriptor the grader
-opened before the run (its number is in the request), the moment
-it is obtained, one JSON line per step; the runner ends with ``os._exit``,
-so that no exit hook of the submission runs after it. It judges nothing:
-the grader does, with its own kinematics, and a record written twice for a
-step is refused as tampered with. Every exception of the submission is
-caught and recorded, so a traceback in the output is one the submission
-printed itself.
+- the grader writes ``{"id": N, "call": NAME, "args": {...}}`` on the calls
+  pipe; the inputs it chose (configurations, a cube, a sphere, a gain) are
+  these arguments, and nothing else brings them here;
+- the runner calls what the homework names (the model's ``fkm`` and
+  ``pose_jacobian`` at a given q, the constraint rows ``W, w`` at a given q,
+  ``DEFAULTS``, ``cube_planes()``, the script with ``--figures``) and
+  writes ``{"id": N, "ok": ..., "values": ..., "error": ...}`` on the
+  answers pipe.
+
+The runner judges nothing and integrates nothing: the grader's process runs
+the control loop itself, with the student's kinematics and rows, and
+validates every answer before it uses it. Every exception of the
+submission is caught and answered; the runner ends with ``os._exit``, so
+that no exit hook of the submission runs after it.
 
 Only the standard library, numpy, dqrobotics and matplotlib: the runner is
 copied into the sandbox alone, beside ``manifest.py`` (loaded by path).
@@ -35,13 +40,13 @@ import traceback
 from pathlib import Path
 
 class Channel:
-    """The record: one JSON line per step, written as soon as it is known."""
+    """The answers: one JSON line per call, written as soon as it is known."""
 
     def __init__(self, fd):
         self.fd = fd
 
-    def send(self, step, values=None, error=None):
-        line = json.dumps({"step": step, "ok": error is None, "values": values,
+    def send(self, number, values=None, error=None):
+        line = json.dumps({"id": number, "ok": error is None, "values": values,
                            "error": error}) + "\n"
         data = line.encode()
         while data:
@@ -94,25 +99,6 @@ def describe(error, submission):
     return {"error": text, "where": where, "limit": limit_of(error)}
 
 
-class Steps:
-    """Runs the steps of a part and records each one."""
-
-    def __init__(self, channel, submission):
-        self.channel, self.submission = channel, submission
-
-    def __call__(self, name, function, convert=lambda value: value):
-        """``function()``, recorded under ``name`` (``convert``-ed to JSON);
-        None if it failed, with the failure recorded instead."""
-        try:
-            value = function()
-            values = convert(value)
-        except BaseException as error:  # noqa: BLE001 - a submission may raise anything
-            self.channel.send(name, error=describe(error, self.submission))
-            return None
-        self.channel.send(name, values=values)
-        return value
-
-
 def floats(value):
     import numpy as np
 
@@ -138,7 +124,7 @@ def import_own_robots(submission):
 
 
 def grader_robot(spec):
-    """The VS050 built from the homework's DH table, for the constraint checks."""
+    """The VS050 built from the homework's DH table, for the row checks."""
     import numpy as np
     from dqrobotics import E_, k_
     from dqrobotics.robot_modeling import DQ_SerialManipulatorDH
@@ -155,76 +141,144 @@ def point(p):
     return p[0] * i_ + p[1] * j_ + p[2] * k_
 
 
-def run_model(request, step, submission):
-    robots = step("import", lambda: import_own_robots(submission), lambda _: None)
-    if robots is None:
-        return
-    robot = step("kinematics", lambda: robots.VS050RobotDH.kinematics(), lambda _: None)
-    if robot is None:
-        return
-    step("dimension", lambda: int(robot.get_dim_configuration_space()))
-    configurations = request["configurations"]
-    step("fkm", lambda: [vec8(robot.fkm(q)) for q in configurations], floats)
-    step("frames", lambda: [[vec8(robot.raw_fkm(q, i)) for i in range(6)]
-                            for q in configurations], floats)
+def named_planes(planes):
+    """[(name, normal, offset)] as the homework's [(name, n + E_ d)]."""
+    from dqrobotics import E_
+
+    return [(name, point(normal) + E_ * offset) for name, normal, offset in planes]
 
 
-def simulated_q(simulation):
-    if not hasattr(simulation, "q"):
-        raise TypeError(f"simulate() returned a {type(simulation).__name__} without a "
-                        f"q attribute (the joint positions)")
-    return simulation.q
+class Session:
+    """What the grader may call, by name; ``state`` keeps what a call built
+    (the module, the student's robot, the constraint of the loop)."""
 
+    def __init__(self, submission, part, figures):
+        self.submission, self.part, self.figures = submission, part, figures
+        self.module = self.robot = self.constraint = None
 
-def run_part(request, step, submission, part):
-    def load():
-        import_own_robots(submission)
-        return importlib.import_module(part["module"])
+    def call_import(self):
+        robots = import_own_robots(self.submission)
+        if self.part is None:
+            self.module = robots
+        else:
+            self.module = importlib.import_module(self.part["module"])
 
-    module = step("import", load, lambda _: None)
-    if module is None:
-        return
-    step("parameters", lambda: sys.modules["vs050_common"].DEFAULTS,
-         lambda p: [float(p.gain), float(p.damping), float(p.vfi_gain)])
-    robot = grader_robot(request["robot"])
-    checks = request["rows"]
-    if part["key"] == "plane":
-        def planes():
-            found = list(module.cube_planes())
-            pairs = [item if isinstance(item, tuple) else (f"plane {n + 1}", item)
-                     for n, item in enumerate(found)]
-            return [str(name) for name, _ in pairs], [vec8(plane) for _, plane in pairs]
-        step("planes", planes, lambda pair: {"names": pair[0], "planes": floats(pair[1])})
-        from dqrobotics import E_
-        given = [(name, point(normal) + E_ * offset) for name, normal, offset in checks["planes"]]
-        builder = lambda: module.plane_constraint(robot, given, checks["vfi_gain"])  # noqa: E731
-    else:
-        builder = lambda: module.sphere_constraint(  # noqa: E731
-            robot, checks["vfi_gain"], point(checks["centre"]), checks["radius"])
+    def call_kinematics(self):
+        """The student's model (``robots.VS050RobotDH.kinematics()``): its dimension."""
+        robots = sys.modules["robots"]
+        self.robot = robots.VS050RobotDH.kinematics()
+        return int(self.robot.get_dim_configuration_space())
 
-    def rows():
+    def call_fkm(self, configurations):
+        return floats([vec8(self.robot.fkm(q)) for q in configurations])
+
+    def call_frames(self, configurations):
+        return floats([[vec8(self.robot.raw_fkm(q, i)) for i in range(6)]
+                       for q in configurations])
+
+    def call_parameters(self):
+        p = sys.modules["vs050_common"].DEFAULTS
+        return [float(p.gain), float(p.damping), float(p.vfi_gain)]
+
+    def call_planes(self):
+        found = list(self.module.cube_planes())
+        pairs = [item if isinstance(item, tuple) else (f"plane {n + 1}", item)
+                 for n, item in enumerate(found)]
+        return {"names": [str(name) for name, _ in pairs],
+                "planes": floats([vec8(plane) for _, plane in pairs])}
+
+    def build(self, robot, vfi_gain, planes=None, centre=None, radius=None):
+        if self.part["key"] == "plane":
+            return self.module.plane_constraint(robot, named_planes(planes), vfi_gain)
+        return self.module.sphere_constraint(robot, vfi_gain, point(centre), radius)
+
+    def call_rows(self, robot, configurations, **shape):
+        """The student's rows (W, w) for the grader's robot and shape, at
+        the grader's configurations."""
         import numpy as np
 
-        constraint = builder()
+        constraint = self.build(grader_robot(robot), **shape)
         found = []
-        for q in checks["configurations"]:
+        for q in configurations:
             W, w = constraint(np.array(q))[:2]
             found.append({"W": floats(W), "w": floats(w)})
         return found
-    step("rows", rows)
-    step("simulate", lambda: simulated_q(module.simulate()), floats)
-    targets = [point(t) for t in request["targets"]]
-    step("hidden", lambda: simulated_q(module.simulate(targets=targets)), floats)
-    step("figures", lambda: run_script(submission, part, request["figures"]))
+
+    def call_loop(self, **shape):
+        """The student's robot and constraint for the grader's control loop."""
+        robots = sys.modules["robots"]
+        self.robot = robots.VS050RobotDH.kinematics()
+        self.constraint = self.build(self.robot, **shape)
+
+    def call_step(self, q):
+        """What one step of the grader's loop needs from the student's code
+        at q: the pose and its Jacobian, and the constraint's rows."""
+        import numpy as np
+
+        q = np.array(q, dtype=float)
+        W, w = self.constraint(q)[:2]
+        return {"x": floats(vec8(self.robot.fkm(q))),
+                "J": floats(self.robot.pose_jacobian(q)),
+                "W": floats(W), "w": floats(w)}
+
+    def call_steps(self, configurations):
+        """:meth:`call_step` at each configuration (the grader's runs that go
+        side by side), each answer on its own: {"values": ...} or {"error": ...}."""
+        answers = []
+        for q in configurations:
+            try:
+                answers.append({"values": self.call_step(q)})
+            except BaseException as error:  # noqa: BLE001 - a submission may raise anything
+                answers.append({"error": describe(error, self.submission)})
+        return answers
+
+    def call_figures(self):
+        return run_script(self.submission, self.part, self.figures)
+
+
+def serve(calls, channel, session):
+    """Answer the grader's calls until it says ``end`` (or its pipe closes)."""
+    for line in calls:
+        message = json.loads(line)
+        if message["call"] == "end":
+            return
+        function = getattr(session, "call_" + message["call"])
+        try:
+            values = function(**message.get("args", {}))
+        except BaseException as error:  # noqa: BLE001 - a submission may raise anything
+            channel.send(message["id"], error=describe(error, session.submission))
+            continue
+        channel.send(message["id"], values=values)
+
+
+def curves_of(ax):
+    """Every curve of an axes, whatever drew it: lines (plot, step),
+    scatter points (their offsets) and stairs, each as its y values."""
+    import numpy as np
+    from matplotlib.collections import PathCollection
+    from matplotlib.patches import StepPatch
+
+    found = []
+    for line in ax.get_lines():
+        found.append(np.asarray(line.get_ydata(), dtype=float).ravel())
+    for collection in ax.collections:
+        if isinstance(collection, PathCollection):
+            offsets = np.asarray(collection.get_offsets(), dtype=float)
+            if offsets.ndim == 2 and offsets.shape[1] == 2:
+                found.append(offsets[:, 1])
+    for patch in ax.patches:
+        if isinstance(patch, StepPatch):
+            found.append(np.asarray(patch.get_data().values, dtype=float).ravel())
+    # NaN becomes None: JSON has no NaN.
+    return [[None if not np.isfinite(v) else float(v) for v in y] for y in found]
 
 
 def run_script(submission, part, folder):
     """``python SCRIPT --figures FOLDER``, as __main__, recording what each
-    saved figure shows: for each axes, the length of each line's data."""
+    saved figure shows: for each axes, the y values of each curve."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import numpy as np
     from matplotlib.figure import Figure
 
     saved, original = {}, Figure.savefig
@@ -232,16 +286,7 @@ def run_script(submission, part, folder):
     def savefig(figure, fname, *args, **kwargs):
         result = original(figure, fname, *args, **kwargs)
         if isinstance(fname, (str, os.PathLike)):
-            axes = []
-            for ax in figure.axes:
-                lines = []
-                for line in ax.get_lines():
-                    y = np.asarray(line.get_ydata(), dtype=float).ravel()
-                    finite = y[np.isfinite(y)]
-                    lines.append([int(y.size), int(finite.size),
-                                  float(np.ptp(finite)) if finite.size else 0.0])
-                axes.append(lines)
-            saved[Path(fname).name] = axes
+            saved[Path(fname).name] = [curves_of(ax) for ax in figure.axes]
         return result
 
     Figure.savefig = savefig
@@ -273,12 +318,12 @@ def load_manifest():
 
 def main():
     request = json.loads(Path(sys.argv[1]).read_text())
-    channel = Channel(request["record_fd"])
+    channel = Channel(request["answers_fd"])
     try:
         run(request, channel)
     except BaseException:  # noqa: BLE001 - the runner's own failure, not the submission's
-        channel.send("runner", error={"error": traceback.format_exc(limit=-3),
-                                      "where": None, "limit": None})
+        channel.send(-1, error={"error": traceback.format_exc(limit=-3),
+                                "where": None, "limit": None})
         os._exit(70)
 
 
@@ -288,18 +333,17 @@ def run(request, channel):
         drop_privileges(request["uid"])
     manifest = load_manifest()
     submission = Path(request["submission"]).resolve()
-    step = Steps(channel, submission)
     os.makedirs(request["figures"], exist_ok=True)
     os.chdir(request["workdir"])
     sys.path.insert(0, str(submission))
-    if request["kind"] == "model":
-        run_model(request, step, submission)
-    else:
-        part = manifest.PARTS[request["kind"]]
-        run_part(request, step, submission, {
-            "key": part.key, "module": part.module, "script": part.script,
-            "figures": [figure.name for figure in part.figures]})
-    channel.send("done")
+    part = None
+    if request["kind"] != "model":
+        found = manifest.PARTS[request["kind"]]
+        part = {"key": found.key, "module": found.module, "script": found.script,
+                "figures": [figure.name for figure in found.figures]}
+    calls = os.fdopen(request["calls_fd"], "rb")
+    channel.send(0, values="ready")
+    serve(calls, channel, Session(submission, part, request["figures"]))
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()

@@ -41,17 +41,36 @@ def _human(size):
     return f"{size / 2 ** 20:.1f} MiB"
 
 
-def _drop(relative_parts):
+#: Folders that tools make (environments, version control, caches): never
+#: the student's work, skipped with everything in them, and said so.
+TOOL_FOLDERS = (".venv", "venv", ".git", "__pycache__", ".ipynb_checkpoints", "__MACOSX")
+#: The longest name of a file or folder most file systems take [bytes].
+MAX_NAME = 255
+
+
+def _tool_folder(relative_parts, is_dir):
+    """The tool folder an entry is (or is in), or None."""
+    folders = relative_parts if is_dir else relative_parts[:-1]
+    return next((part for part in folders if part in TOOL_FOLDERS), None)
+
+
+def _drop(relative_parts, is_dir=False):
     """Why an entry is dropped from the copy (None: it is kept)."""
-    if "__MACOSX" in relative_parts:
-        return "macOS"
-    if "__pycache__" in relative_parts or relative_parts[-1].endswith((".pyc", ".pyo")):
+    tool = _tool_folder(relative_parts, is_dir)
+    if tool:
+        return "tool:" + tool
+    if relative_parts[-1].endswith((".pyc", ".pyo")):
         return "bytecode"
     return None
 
 
 def _notes(dropped):
     notes = []
+    tools = sorted(key[5:] for key in dropped if key.startswith("tool:"))
+    if tools:
+        notes.append("skipped the tool folder(s) " + ", ".join(
+            f"{name} ({dropped['tool:' + name]} file(s))" for name in tools)
+            + ": environments, version control and caches are not graded")
     if dropped.get("bytecode"):
         notes.append(f"dropped {dropped['bytecode']} compiled file(s) (__pycache__, "
                      f".pyc): the grader runs the sources only")
@@ -66,13 +85,18 @@ def copy_folder(source, target):
     dropped, entries, total = {}, 0, 0
     target.mkdir(parents=True)
     for top, folders, files in os.walk(source, followlinks=False):
+        for name in list(folders):
+            if name in TOOL_FOLDERS and not (Path(top) / name).is_symlink():
+                folders.remove(name)     # not walked into: a .venv is big
+                count = sum(len(found) for _, _, found in
+                            os.walk(Path(top) / name, followlinks=False))
+                key = "tool:" + name
+                dropped[key] = dropped.get(key, 0) + count
         folders.sort()
         for name in [*folders, *sorted(files)]:
             path = Path(top) / name
             relative = path.relative_to(source)
-            why = _drop(relative.parts)
-            if why == "macOS":
-                continue
+            why = _drop(relative.parts, path.is_dir())
             if why:
                 dropped[why] = dropped.get(why, 0) + (0 if path.is_dir() else 1)
                 continue
@@ -98,6 +122,9 @@ def copy_folder(source, target):
 
 def _zip_entry_problem(info):
     name = info.filename
+    if any(len(part.encode()) > MAX_NAME for part in name.split("/")):
+        return (f"{name[:60]!r}... has a name longer than {MAX_NAME} bytes, more than "
+                f"a file system takes: rename it and zip the folder again")
     if info.flag_bits & 0x1:
         return (f"{name!r} is encrypted: hand in a zip without a password")
     if "\\" in name:
@@ -110,6 +137,26 @@ def _zip_entry_problem(info):
     return None
 
 
+def _layout_problem(entries):
+    """Why the zip's entries cannot all be extracted as one tree (a file
+    where a folder goes, a name given twice), or None."""
+    files, folders = set(), set()
+    for info in entries:
+        path = PurePosixPath(info.filename)
+        folders.update(str(parent) for parent in path.parents if str(parent) != ".")
+        if info.is_dir():
+            folders.add(str(path))
+        elif str(path) in files:
+            return f"{info.filename!r} is in it twice: zip the folder again"
+        else:
+            files.add(str(path))
+    clash = sorted(files & folders)
+    if clash:
+        return (f"{clash[0]!r} is both a file and a folder (a file where a folder "
+                f"goes): zip the folder again from your files")
+    return None
+
+
 def extract_zip(archive, target):
     """Check the zip ``archive`` whole, then extract it into ``target``; returns notes."""
     try:
@@ -117,7 +164,9 @@ def extract_zip(archive, target):
     except (zipfile.BadZipFile, OSError) as error:
         raise Refused(f"cannot read {archive.name} as a zip ({error})") from None
     with bundle:
-        entries = bundle.infolist()
+        # Tool folders are never extracted, so they count for nothing.
+        entries = [info for info in bundle.infolist()
+                   if not _tool_folder(PurePosixPath(info.filename).parts, info.is_dir())]
         if len(entries) > MAX_ENTRIES:
             raise Refused(f"{archive.name} has {len(entries)} entries, more than "
                           f"{MAX_ENTRIES}: not a homework submission")
@@ -129,13 +178,18 @@ def extract_zip(archive, target):
             problem = _zip_entry_problem(info)
             if problem:
                 raise Refused(f"{archive.name}: {problem}")
+        problem = _layout_problem(entries)
+        if problem:
+            raise Refused(f"{archive.name}: {problem}")
         dropped = {}
+        for info in bundle.infolist():
+            tool = _tool_folder(PurePosixPath(info.filename).parts, info.is_dir())
+            if tool and not info.is_dir():
+                dropped["tool:" + tool] = dropped.get("tool:" + tool, 0) + 1
         target.mkdir(parents=True)
         for info in entries:
             parts = PurePosixPath(info.filename).parts
-            why = _drop(parts)
-            if why == "macOS":
-                continue
+            why = _drop(parts, info.is_dir())
             if why:
                 dropped[why] = dropped.get(why, 0) + (0 if info.is_dir() else 1)
                 continue
@@ -143,15 +197,22 @@ def extract_zip(archive, target):
                 dropped["link"] = dropped.get("link", 0) + 1
                 continue
             destination = target.joinpath(*parts)
-            if info.is_dir():
-                destination.mkdir(mode=0o755, parents=True, exist_ok=True)
-                continue
-            destination.parent.mkdir(mode=0o755, parents=True, exist_ok=True)
+            try:
+                if info.is_dir():
+                    destination.mkdir(mode=0o755, parents=True, exist_ok=True)
+                    continue
+                destination.parent.mkdir(mode=0o755, parents=True, exist_ok=True)
+            except OSError as error:
+                raise Refused(f"cannot extract {info.filename!r} from {archive.name} "
+                              f"({error.strerror}): zip the folder again") from None
             try:
                 # zipfile stops at the declared size: no more than `total` is written.
                 with bundle.open(info) as source, open(destination, "wb") as sink:
                     shutil.copyfileobj(source, sink)
-            except (zipfile.BadZipFile, OSError, ValueError, RuntimeError,
+            except OSError as error:
+                raise Refused(f"cannot extract {info.filename!r} from {archive.name} "
+                              f"({error.strerror}): zip the folder again") from None
+            except (zipfile.BadZipFile, ValueError, RuntimeError,
                     NotImplementedError) as error:
                 raise Refused(f"cannot extract {info.filename!r} from {archive.name} "
                               f"({error})") from None
@@ -177,11 +238,45 @@ def take_in(path, scratch):
         raise Refused(f"{path.name} is neither a folder nor a zip file")
     candidates = sorted(p.parent for p in copy.rglob(manifest.MARKER))
     if not candidates:
-        raise Refused(f"no {manifest.MARKER} in it: not a homework submission")
+        raise Refused(f"no {manifest.MARKER} in it: not a homework submission. Hand in "
+                      f"the starter's folder with your work in it (its files: "
+                      f"{', '.join(file.path for file in manifest.FILES)}), as a "
+                      f"folder or a zip, or upload those files themselves")
     if len(candidates) > 1:
         where = ", ".join(str(c.relative_to(copy)) or "." for c in candidates)
         raise Refused(f"several copies of the homework in it ({where}): hand in one")
+    notes += place_flat_files(candidates[0])
     return Intake(candidates[0], notes)
+
+
+def place_flat_files(folder):
+    """A flat upload (every file at the top, as Gradescope's drag-and-drop
+    gives): the files the manifest puts in a folder are moved there. Notes."""
+    moved = []
+    for file in manifest.FILES:
+        where = folder / file.path
+        flat = folder / PurePosixPath(file.path).name
+        if where.exists() or where.parent == folder or not flat.is_file():
+            continue
+        if file.path == "robots/__init__.py" and not (folder / "robots" / "vs050.py").exists() \
+                and not (folder / "vs050.py").is_file():
+            continue     # an __init__.py of something else
+        where.parent.mkdir(mode=0o755, exist_ok=True)
+        flat.rename(where)
+        moved.append(f"{flat.name} -> {file.path}")
+    if moved and not (folder / "robots" / "__init__.py").exists():
+        (folder / "robots" / "__init__.py").write_text(FLAT_INIT)
+        (folder / "robots" / "__init__.py").chmod(0o644)
+        moved.append("robots/__init__.py written as the starter's")
+    if not moved:
+        return []
+    return ["the files were uploaded flat (without the robots folder): placed them "
+            "where the homework's layout puts them (" + ", ".join(moved) + ")"]
+
+
+#: robots/__init__.py when a flat upload left it out (the starter's hands it
+#: out unchanged: it only makes ``from robots import VS050RobotDH`` work).
+FLAT_INIT = "from robots.vs050 import VS050RobotDH\n\n__all__ = [\"VS050RobotDH\"]\n"
 
 
 # ------------------------------------------------------------- a class --
