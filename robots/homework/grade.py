@@ -614,6 +614,8 @@ def trajectory(part_run, step, label):
     """(q, None): the grader's own run of the task (``step``: "simulate" on
     the homework's targets, "hidden" on the grader's), else (None, why)."""
     values, why = part_run.value(step)
+    if why and why.startswith("not run:"):
+        return None, why
     if why:
         return None, f"the grader's run on {label} failed: {why}"
     return values, None
@@ -667,8 +669,9 @@ def both_runs(part_run, inputs_targets, judge):
         passed, text = judge(q, targets)
         verdicts.append((passed, f"{label}: {text}"))
     passed = all(ok for ok, _ in verdicts)
-    # A failure first: it is what the reader needs.
-    return passed, "; ".join(text for ok, text in sorted(verdicts, key=lambda v: v[0]))
+    # A failure first: it is what the reader needs; the same reason once.
+    texts = [text for ok, text in sorted(verdicts, key=lambda v: v[0])]
+    return passed, "; ".join(dict.fromkeys(texts))
 
 
 def check_model(model_run, inputs):
@@ -1004,8 +1007,8 @@ def check_figures(part_runs):
         part = manifest.PARTS[part_run.kind]
         values, why = part_run.value("figures")
         if why:
-            problems.append(f"{part.label}: python {part.script} --figures DIR "
-                            f"failed: {why}")
+            problems.append(f"{part.label}: " + (why if why.startswith("not run:") else
+                            f"python {part.script} --figures DIR failed: {why}"))
             continue
         q, why = trajectory(part_run, "simulate", "the homework's targets")
         homework = hw.PLANE_TARGETS if part_run.kind == "plane" else hw.SPHERE_TARGETS
@@ -1057,7 +1060,7 @@ def check_smooth(part_runs):
             problems.append(f"{label}: a joint velocity jumps by {step:.3f} rad/s in "
                             f"one step, away from the target switches")
     if problems:
-        return False, "; ".join(problems) + f" (allowed {limit:g} rad/s)"
+        return False, "; ".join(problems) + (f" (allowed {limit:g} rad/s)" if parts else "")
     return True, "; ".join(parts) + f" (allowed {limit:g} rad/s)"
 
 

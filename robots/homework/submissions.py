@@ -54,11 +54,16 @@ def _tool_folder(relative_parts, is_dir):
     return next((part for part in folders if part in TOOL_FOLDERS), None)
 
 
+def _key(tool):
+    """How a skipped tool folder is counted: __pycache__ as compiled files."""
+    return "bytecode" if tool == "__pycache__" else "tool:" + tool
+
+
 def _drop(relative_parts, is_dir=False):
     """Why an entry is dropped from the copy (None: it is kept)."""
     tool = _tool_folder(relative_parts, is_dir)
     if tool:
-        return "tool:" + tool
+        return _key(tool)
     if relative_parts[-1].endswith((".pyc", ".pyo")):
         return "bytecode"
     return None
@@ -90,8 +95,7 @@ def copy_folder(source, target):
                 folders.remove(name)     # not walked into: a .venv is big
                 count = sum(len(found) for _, _, found in
                             os.walk(Path(top) / name, followlinks=False))
-                key = "tool:" + name
-                dropped[key] = dropped.get(key, 0) + count
+                dropped[_key(name)] = dropped.get(_key(name), 0) + count
         folders.sort()
         for name in [*folders, *sorted(files)]:
             path = Path(top) / name
@@ -185,7 +189,7 @@ def extract_zip(archive, target):
         for info in bundle.infolist():
             tool = _tool_folder(PurePosixPath(info.filename).parts, info.is_dir())
             if tool and not info.is_dir():
-                dropped["tool:" + tool] = dropped.get("tool:" + tool, 0) + 1
+                dropped[_key(tool)] = dropped.get(_key(tool), 0) + 1
         target.mkdir(parents=True)
         for info in entries:
             parts = PurePosixPath(info.filename).parts

@@ -102,6 +102,8 @@ def test_links_and_bytecode_in_a_zip_are_dropped_and_said(tmp_path):
     intake = submissions.take_in(archive, tmp_path / "scratch")
     assert sorted(p.name for p in intake.folder.rglob("*")) == ["vs050_plane_constraints.py"]
     assert intake.notes == [
+        "skipped the tool folder(s) __MACOSX (1 file(s)): environments, version control "
+        "and caches are not graded",
         "dropped 1 compiled file(s) (__pycache__, .pyc): the grader runs the sources only",
         "dropped 1 symbolic link(s): the grader copies files only (hand in the files "
         "themselves)"]
@@ -177,3 +179,87 @@ def test_report_file_names_are_safe(tmp_path):
     assert submissions.report_name(tmp_path / "alice.ZIP") == "alice"
     assert submissions.report_name(tmp_path / "../x\ny") == "x_y"
     assert grade.printable("ok\rFAIL\x1b[2K\u202e") == "ok\\rFAIL\\u001b[2K\\u202e"
+
+
+# ------------------------------------------- correct work in every form --
+
+def test_tool_folders_are_skipped_and_said(tmp_path):
+    """A .venv (thousands of files: more than a submission may hold), .git,
+    venv and .ipynb_checkpoints beside the work: skipped unopened, named."""
+    folder = reference(tmp_path / "sub")
+    for name, count in ((".venv", 1200), ("venv", 2), (".git", 3), (".ipynb_checkpoints", 1)):
+        for n in range(count):
+            (folder / name / "lib").mkdir(parents=True, exist_ok=True)
+            (folder / name / "lib" / f"f{n}.py").write_text("raise SystemExit(1)\n")
+    intake = submissions.take_in(folder, tmp_path / "scratch")
+    kept = {p.relative_to(intake.folder).parts[0] for p in intake.folder.rglob("*")}
+    assert not kept & set(submissions.TOOL_FOLDERS)
+    assert intake.notes == [
+        "skipped the tool folder(s) .git (3 file(s)), .ipynb_checkpoints (1 file(s)), "
+        ".venv (1200 file(s)), venv (2 file(s)): environments, version control and "
+        "caches are not graded"]
+    # The same in a zip.
+    archive = zipped(tmp_path / "student.zip", {
+        MARKER: b"", **{f"sub/.venv/lib/f{n}.py": b"" for n in range(1200)}})
+    intake = submissions.take_in(archive, tmp_path / "scratch2")
+    assert intake.notes[0].startswith("skipped the tool folder(s) .venv (1200 file(s))")
+
+
+def test_a_flat_upload_is_placed_where_the_layout_says(tmp_path):
+    """Gradescope's drag-and-drop: every file at the top, robots/ lost."""
+    folder = reference(tmp_path / "sub")
+    (folder / "robots" / "vs050.py").rename(folder / "vs050.py")
+    (folder / "robots" / "__init__.py").rename(folder / "__init__.py")
+    (folder / "robots").rmdir()
+    intake = submissions.take_in(folder, tmp_path / "scratch")
+    assert (intake.folder / "robots" / "vs050.py").read_text() == (
+        tmp_path / "sub" / "vs050.py").read_text()
+    assert (intake.folder / "robots" / "__init__.py").is_file()
+    assert not (intake.folder / "vs050.py").exists()
+    assert intake.notes == [
+        "the files were uploaded flat (without the robots folder): placed them where the "
+        "homework's layout puts them (__init__.py -> robots/__init__.py, vs050.py -> "
+        "robots/vs050.py)"]
+    # Without __init__.py, the starter's is written.
+    (folder / "__init__.py").unlink()
+    intake = submissions.take_in(folder, tmp_path / "scratch2")
+    assert "robots/__init__.py written as the starter's" in intake.notes[0]
+
+
+def test_files_that_are_not_the_homework_are_refused_with_the_fix(tmp_path):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "my_solution.py").write_text("")
+    with pytest.raises(submissions.Refused) as refused:
+        submissions.take_in(tmp_path / "sub", tmp_path / "scratch")
+    assert str(refused.value) == (
+        "no vs050_plane_constraints.py in it: not a homework submission. Hand in the "
+        "starter's folder with your work in it (its files: robots/__init__.py, "
+        "robots/vs050.py, vs050_common.py, vs050_plane_constraints.py, "
+        "vs050_entry_sphere_constraint.py, homework_tolerances.py), as a folder or a "
+        "zip, or upload those files themselves")
+
+
+@pytest.mark.parametrize("entries, message", [
+    ({MARKER: b"", "sub/" + "n" * 300 + ".py": b""},
+     "has a name longer than 255 bytes, more than a file system takes: rename it and "
+     "zip the folder again"),
+    ({MARKER: b"", "sub/robots": b"a file", "sub/robots/vs050.py": b""},
+     "student.zip: 'sub/robots' is both a file and a folder (a file where a folder "
+     "goes): zip the folder again from your files"),
+    ({MARKER: b"", "sub/x.py": b"", "sub/x.py ": b""}, None),
+])
+def test_a_malformed_zip_is_refused_with_a_reason_and_no_internal_path(tmp_path, entries,
+                                                                       message):
+    archive = zipped(tmp_path / "student.zip", entries)
+    if message is None:       # a name with a trailing space is a name: taken in
+        assert submissions.take_in(archive, tmp_path / "scratch").folder.is_dir()
+        return
+    with pytest.raises(submissions.Refused) as refused:
+        submissions.take_in(archive, tmp_path / "scratch")
+    assert message in str(refused.value)
+    assert str(tmp_path) not in str(refused.value)
+    # And through the grader: every criterion fails with it, nothing crashes.
+    report = grade.grade(archive, sandboxed=False, seed=1)
+    assert failed(report) == ALL
+    assert all(message in reason for reason in reasons(report).values())
+    assert "please report it" not in grade.format_report(report)
