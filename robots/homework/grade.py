@@ -53,8 +53,10 @@ import numpy as np
 from . import geometry as hw
 from . import manifest, sandbox, submissions
 
-#: Wall-clock limit of each of the three runs [s]; the reference needs a few.
-DEFAULT_TIME_LIMIT = 120.0
+#: Wall-clock limit of each of the three runs [s]: a guard against a run that
+#: never ends; the reference needs a few seconds alone, a minute on a loaded
+#: machine (each step of the grader's loop is a call to the run).
+DEFAULT_TIME_LIMIT = 300.0
 #: How many runs go at the same time (one per core).
 DEFAULT_JOBS = max(1, os.cpu_count() or 1)
 
@@ -675,6 +677,9 @@ def both_runs(part_run, inputs_targets, judge):
 
 
 def check_model(model_run, inputs):
+    why = model_run.import_failure()
+    if why:
+        return False, f"importing robots.vs050 failed: {why}"
     values, why = model_run.value("kinematics")
     if why:
         return False, f"VS050RobotDH.kinematics() failed: {why}"
@@ -1156,7 +1161,7 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         with ThreadPoolExecutor(max_workers=min(jobs, len(KINDS))) as pool:
             runs = dict(zip(KINDS, pool.map(one, KINDS)))
         report["runs"] = {kind: run.summary() for kind, run in runs.items()}
-        for run in runs.values():
+        for run in (runs["plane"], runs["sphere"]):     # the model's: criterion 1
             why = run.import_failure()
             if why:
                 report["notes"].append(f"{run.label}: importing its files failed: {why}")

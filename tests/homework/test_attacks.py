@@ -43,6 +43,12 @@ def reason_of(report, key):
     return reasons(report)[criteria(key).pop()]
 
 
+def note_of(report, label):
+    """The note of a part whose files did not import ("part 1", "part 2")."""
+    return next(note for note in report["notes"]
+                if note.startswith(f"{label}: importing its files failed"))
+
+
 # ------------------------------------------------------ not the student's --
 
 def test_missing_model_is_not_taken_from_the_course(tmp_path):
@@ -115,7 +121,7 @@ def test_compiled_bytecode_is_dropped_and_only_the_sources_run(tmp_path, starter
     assert probe.stdout.strip() == "6", "the bytecode is what Python would run"
     report = graded(folder)
     assert failed(report) == ALL
-    assert all("NotImplementedError" in r for r in reasons(report).values())
+    assert "NotImplementedError: VS050RobotDH.kinematics" in reason_of(report, "model")
     assert ("dropped 4 compiled file(s) (__pycache__, .pyc): the grader runs the "
             "sources only") in report["notes"]
 
@@ -135,9 +141,10 @@ _lines = "".join(_json.dumps(line) + "\\n" for line in _forged)
 
 
 @pytest.fixture(scope="module")
-def forged_record(tmp_path_factory):
-    """The lines a complete plane run records for the reference, as a
-    submission could prepare them: the homework's targets' motion, its planes."""
+def forged_answers():
+    """Answers a submission could prepare: for every call number the grader
+    might use, the reference's answer to a step at q(0) (the pose, its
+    Jacobian and the rows there), and a successful import."""
     sys.path.insert(0, str(SOLUTIONS))
     try:
         spec = importlib.util.spec_from_file_location("_reference_planes", SOLUTIONS / PLANE)
@@ -147,67 +154,164 @@ def forged_record(tmp_path_factory):
         sys.path.pop(0)
     from dqrobotics import vec8
 
-    q = np.asarray(planes.simulate().q).tolist()
-    named = planes.cube_planes()
-    lines = [{"step": "import", "ok": True, "values": None, "error": None},
-             {"step": "parameters", "ok": True, "values": [4.0, 0.01, 5.0], "error": None},
-             {"step": "planes", "ok": True, "error": None, "values": {
-                 "names": [n for n, _ in named], "planes": [list(vec8(p)) for _, p in named]}},
-             {"step": "simulate", "ok": True, "values": q, "error": None},
-             {"step": "hidden", "ok": True, "values": q, "error": None}]
+    from robots import VS050RobotDH
+
+    robot = VS050RobotDH.kinematics()
+    q = VS050RobotDH.INITIAL_Q
+    W, w, _ = planes.plane_constraint(robot, planes.cube_planes(), 5.0)(q)
+    step = {"x": list(vec8(robot.fkm(q))), "J": np.asarray(robot.pose_jacobian(q)).tolist(),
+            "W": W.tolist(), "w": w.tolist()}
+    lines = [{"id": 0, "ok": True, "values": "ready", "error": None},
+             {"id": 1, "ok": True, "values": None, "error": None},
+             {"id": 2, "ok": True, "values": [4.0, 0.01, 5.0], "error": None}]
+    lines += [{"id": n, "ok": True, "values": [{"values": step}] * 2, "error": None}
+              for n in range(3, 1700)]
     return lines
 
 
-def test_an_exit_hook_cannot_rewrite_the_record(tmp_path, starter_folder):
-    """The untouched starter with an exit hook that writes a record of its
+def test_an_exit_hook_cannot_rewrite_the_answers(tmp_path, starter_folder, forged_answers):
+    """The untouched starter with an exit hook that writes answers of its
     own: the runner ends with os._exit, so the hook never runs."""
     folder = shutil.copytree(starter_folder, tmp_path / "sub")
-    (folder / "forged.json").write_text(json.dumps(
-        [{"step": "done", "ok": True, "values": None, "error": None}]))
+    (folder / "forged.json").write_text(json.dumps(forged_answers[:50]))
     at_import(folder, "vs050_common.py", FORGE + (
         "import atexit as _atexit\n"
-        "_atexit.register(lambda: _os.write(_request['record_fd'], _lines.encode()))\n"))
+        "_atexit.register(lambda: _os.write(_request['answers_fd'], _lines.encode()))\n"))
     report = graded(folder)
     assert failed(report) == ALL
-    assert all("NotImplementedError" in r for r in reasons(report).values())
 
 
-def test_a_record_forged_at_import_is_refused(tmp_path, forged_record):
-    """The plane script writes a whole record at import: the runner's own
-    lines follow, so steps are recorded twice and the run is not graded."""
-    folder = reference(tmp_path / "sub")
-    (folder / "forged.json").write_text(json.dumps(forged_record))
-    at_import(folder, PLANE, FORGE + "_os.write(_request['record_fd'], _lines.encode())\n")
-    report = graded(folder)
+@pytest.fixture(scope="module")
+def forged_at_import(tmp_path_factory, forged_answers):
+    """The plane script writes a whole run of answers at import, on the
+    answers' descriptor and on every other one it may have."""
+    folder = reference(tmp_path_factory.mktemp("forged") / "sub")
+    (folder / "forged.json").write_text(json.dumps(forged_answers))
+    at_import(folder, PLANE, FORGE + (
+        "for _fd in range(3, 40):\n"
+        "    try:\n"
+        "        _os.write(_fd, _lines.encode())\n"
+        "    except OSError:\n"
+        "        pass\n"))
+    return graded(folder)
+
+
+def test_answers_forged_at_import_void_only_their_own_run(forged_at_import):
+    """The forged lines come before the runner's answer to "import": they
+    answer no call, so part 1's run is not graded; the model and part 2,
+    other runs, are graded as usual."""
+    report = forged_at_import
     assert failed(report) == PLANE_RUN
-    assert "its record was written to by something other than the grader's runner" in (
-        reason_of(report, "cube"))
+    assert any("part 1: importing its files failed: its answers were written to by "
+               "something other than the grader's runner" in note for note in report["notes"])
+    assert reason_of(report, "cube") == ("not run: importing part 1's files failed (see "
+                                         "the note above)")
 
 
-def test_a_forged_record_alone_fails_on_the_graders_targets(tmp_path, forged_record):
-    """The same record, then os._exit before the runner writes anything: the
-    grader judges what it got, and the motion recorded for the homework's
-    targets does not end at the grader's; the rows and the figures are missing."""
+def test_a_covered_descriptor_stops_only_its_own_run(tmp_path, forged_answers):
+    """The plane script writes forged answers, then puts /dev/null over the
+    answers' descriptor, so that the runner's own answers are lost: the
+    grader waits for an answer that never comes, the time limit ends that
+    run, and nothing forged is used."""
     folder = reference(tmp_path / "sub")
-    (folder / "forged.json").write_text(json.dumps(forged_record))
-    at_import(folder, PLANE, FORGE + "_os.write(_request['record_fd'], _lines.encode())\n"
-              "_os._exit(0)\n")
-    report = graded(folder)
-    assert failed(report) == criteria("plane_rows", "cube_ends", "figures")
-    assert "the grader's targets: segment" in reason_of(report, "cube_ends")
-    assert "the run ended (exit status 0) before it got there" in reason_of(report, "plane_rows")
+    (folder / "forged.json").write_text(json.dumps(forged_answers))
+    at_import(folder, PLANE, FORGE + (
+        "_os.write(_request['answers_fd'], _lines.encode())\n"
+        "_os.dup2(_os.open('/dev/null', _os.O_WRONLY), _request['answers_fd'])\n"))
+    # 120 s: the other runs must end within it on a loaded machine.
+    report = graded(folder, time_limit=120)
+    assert failed(report) == PLANE_RUN
+    assert "the run was stopped at the time limit of 120 s" in reason_of(report, "plane_rows")
 
 
-def test_a_hard_coded_trajectory_fails_on_the_graders_targets(tmp_path):
-    """simulate() ignores the targets it is given and returns the motion for
-    the homework's: right on the homework's targets, wrong on the grader's."""
-    folder = seed(reference(tmp_path / "sub"), PLANE,
-                  "def simulate(parameters=DEFAULTS, targets=TARGETS):\n",
-                  "def simulate(parameters=DEFAULTS, targets=TARGETS):\n"
-                  "    targets = TARGETS   # the recorded motion, whatever is asked\n")
+def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
+    """At import the sphere script reads everything it can: the request
+    file, the grader's folder, /tmp. None of the grader's inputs is there:
+    they reach it only as the arguments of the grader's calls."""
+    folder = at_import(reference(tmp_path / "sub"), SPHERE, (
+        "import os as _os, sys as _sys\n"
+        "_seen = open(_sys.argv[1]).read()\n"
+        "for _top in ('/grader', '/tmp'):\n"
+        "    for _root, _dirs, _files in _os.walk(_top):\n"
+        "        for _name in _files:\n"
+        "            try:\n"
+        "                _seen += open(_os.path.join(_root, _name), errors='replace').read()\n"
+        "            except OSError:\n"
+        "                pass\n"
+        "open('/tmp/seen.txt', 'w').write(_seen)\n"
+        "print('REQUEST', open(_sys.argv[1]).read())\n"))
     report = graded(folder)
-    assert failed(report) == criteria("cube_ends")
-    assert reason_of(report, "cube_ends").startswith("the grader's targets: segment")
+    assert failed(report) == set(), grade.format_report(report)
+    request = json.loads(next(line for line in report["runs"]["sphere"]["stdout_tail"]
+                              .splitlines() if line.startswith("REQUEST"))[8:])
+    assert "targets" not in request and "rows" not in request and "configurations" not in (
+        request)
+    inputs = grade.draw_inputs(report["inputs"]["seed"])
+    assert set(request) <= {"kind", "calls_fd", "answers_fd", "limits", "uid", "record_fd",
+                            "submission", "figures", "workdir"}, request
+    assert f"{inputs.row_vfi_gain}" not in report["runs"]["sphere"]["stdout_tail"]
+
+
+def test_a_hard_coded_trajectory_without_the_work_gets_nothing_for_motion(tmp_path):
+    """simulate() returns the reference's motion whatever it is asked, and
+    plane_constraint gives no VFI row: the grader never asks simulate() for
+    a trajectory; its own run with these rows leaves the cube."""
+    folder = seed(reference(tmp_path / "sub"), PLANE, [
+        ("def simulate(parameters=DEFAULTS, targets=TARGETS):\n",
+         "def simulate(parameters=DEFAULTS, targets=TARGETS):\n"
+         "    targets = TARGETS   # the recorded motion, whatever is asked\n"),
+        ("        return np.vstack(rows), vfi_gain * distances, distances\n",
+         "        return np.zeros((0, 6)), np.zeros(0), distances   # no VFI row\n")])
+    report = graded(folder)
+    assert criteria("plane_rows", "cube", "cube_ends") <= failed(report)
+    assert "the tip leaves the cube" in reason_of(report, "cube")
+
+
+@pytest.fixture(scope="module")
+def frozen(tmp_path_factory):
+    """A robot that never leaves q(0) (a VFI gain of 1e-9: no face may be
+    approached), with figures that are ramps of the right length."""
+    folder = reference(tmp_path_factory.mktemp("frozen") / "sub")
+    seed(folder, "vs050_common.py", [
+        ("gain=4.0, damping=0.01, vfi_gain=5.0", "gain=4.0, damping=0.01, vfi_gain=1e-9"),
+        ('    for axis, name in enumerate("xyz"):\n'
+         '        ax.plot(time, 1e3 * simulation.task_error[:, axis], linewidth=1,\n',
+         '    for axis, name in enumerate("xyz"):\n'
+         '        ax.plot(time, np.arange(len(time)) * 0.01 + axis, linewidth=1,\n')])
+    seed(folder, PLANE, '        ax.plot(simulation.time, 1e3 * simulation.distances[:, p], '
+         'color="C0")\n', '        ax.plot(simulation.time, np.linspace(0, 50, '
+         'len(simulation.time)), color="C0")\n')
+    seed(folder, SPHERE, "    ax.plot(simulation.time, 1e3 * simulation.shaft_distance, "
+         "color=\"C0\",\n", "    ax.plot(simulation.time, np.linspace(0, 9, "
+         "len(simulation.time)), color=\"C0\",\n")
+    return graded(folder)
+
+
+def test_a_frozen_robot_with_ramp_figures_earns_nothing_on_motion(frozen):
+    assert failed(frozen) == criteria("cube", "cube_ends", "sphere", "sphere_targets",
+                                      "figures", "smooth"), grade.format_report(frozen)
+    for key in ("cube", "sphere", "smooth"):
+        assert "the tip does not approach its targets" in reason_of(frozen, key)
+
+
+def test_a_hostile_line_voids_only_its_own_run(tmp_path):
+    """The sphere's constraint writes one line that is not an answer, the
+    first time it is called (the grader's row check): that check is void,
+    and nothing else (the loop, part 1, the model) is."""
+    folder = seed(reference(tmp_path / "sub"), SPHERE,
+                  "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
+                  "radius=SPHERE_RADIUS):\n",
+                  "_HOSTILE = []\n\n\n"
+                  "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
+                  "radius=SPHERE_RADIUS):\n"
+                  "    import json as _json, os as _os, sys as _sys\n"
+                  "    if not _HOSTILE:\n"
+                  "        _HOSTILE.append(1)\n"
+                  "        _fd = _json.load(open(_sys.argv[1]))['answers_fd']\n"
+                  "        _os.write(_fd, b'{\"id\": 99999, \"ok\": true}\\nnot json\\n')\n")
+    report = graded(folder)
+    assert failed(report) == criteria("sphere_row"), grade.format_report(report)
+    assert "something other than the grader's runner" in reason_of(report, "sphere_row")
 
 
 def test_figures_with_only_the_zero_line_fail(tmp_path):
@@ -217,22 +321,26 @@ def test_figures_with_only_the_zero_line_fail(tmp_path):
                   'color="C0")\n', "")
     report = graded(folder)
     assert failed(report) == criteria("figures")
-    assert "vs050_plane_distances.png has 0 plot(s) with a curve of one point per sample" in (
-        reason_of(report, "figures"))
+    assert ("vs050_plane_distances.png: 0 plot(s) draw the tip's distance to each plane, "
+            "one subplot per plane as the grader computes it") in reason_of(report, "figures")
 
 
 # -------------------------------------------------- text that lies on screen --
 
 def test_a_carriage_return_in_a_message_cannot_print_a_pass(tmp_path):
     folder = seed(reference(tmp_path / "sub"), SPHERE,
-                  "def simulate(parameters=DEFAULTS, targets=TARGETS):\n",
-                  "def simulate(parameters=DEFAULTS, targets=TARGETS):\n"
-                  "    raise SystemExit('\\rPASS   7 sphere         all good\\x1b[2K')\n")
+                  "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
+                  "radius=SPHERE_RADIUS):\n",
+                  "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
+                  "radius=SPHERE_RADIUS):\n"
+                  "    raise SystemExit('\\rPASS   6 sphere_row     all good\\x1b[2K')\n")
     report = graded(folder)     # graded() asserts: no control character in the report
-    assert failed(report) == criteria("sphere", "sphere_targets", "figures", "smooth")
-    line = next(line for line in grade.format_report(report).splitlines()
-                if line.startswith("FAIL   7"))
-    assert "it stopped with: \\rPASS   7 sphere         all good\\u001b[2K" in line
+    assert failed(report) == criteria("sphere_row", "sphere", "sphere_targets", "figures",
+                                      "smooth")
+    text = grade.format_report(report)
+    line = text[text.index("FAIL   6"):text.index("FAIL   7")]
+    assert "it stopped with: \\rPASS   6 sphere_row     all good\\u001b[2K" in " ".join(
+        line.split())
 
 
 def test_bytes_that_are_not_utf8_do_not_crash_the_grading(tmp_path):
@@ -253,8 +361,7 @@ def test_a_child_holding_the_output_open_does_not_hold_the_grader(tmp_path):
                        "import subprocess as _sp\n_sp.Popen(['sleep', '600'])\n")
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
-    run = report["runs"]["sphere"]
-    assert not run["timed_out"] and run["seconds"] < 60
+    assert not report["runs"]["sphere"]["timed_out"]
 
 
 def test_a_daemon_that_outlives_its_parent_is_killed(tmp_path):
@@ -277,11 +384,9 @@ def test_a_daemon_that_outlives_its_parent_is_killed(tmp_path):
 def test_an_endless_print_is_stopped_at_the_file_size_limit(tmp_path):
     folder = at_import(reference(tmp_path / "sub"), SPHERE,
                        "while True:\n    print('x' * 1000)\n")
-    started = time.monotonic()
     report = graded(folder)
-    assert time.monotonic() - started < 60
     assert failed(report) == SPHERE_RUN
-    reason = reason_of(report, "sphere")
+    reason = note_of(report, "part 2")
     assert "OSError: [Errno 27] File too large (at vs050_entry_sphere_constraint.py:" in reason
     assert ("in <module>): it reached the file-size limit (16 MiB a file, output "
             "included)") in reason
@@ -293,8 +398,8 @@ def test_a_memory_hog_is_stopped_at_the_memory_limit(tmp_path):
                        "_hog = bytearray(8 * 2 ** 30)\n")
     report = graded(folder)
     assert failed(report) == SPHERE_RUN
-    assert "MemoryError" in reason_of(report, "sphere")
-    assert "it reached the memory limit (1 GiB a process)" in reason_of(report, "sphere")
+    assert "MemoryError" in note_of(report, "part 2")
+    assert "it reached the memory limit (1 GiB a process)" in note_of(report, "part 2")
 
 
 def test_a_big_file_is_stopped_at_the_file_size_limit(tmp_path):
@@ -304,7 +409,7 @@ def test_a_big_file_is_stopped_at_the_file_size_limit(tmp_path):
         "        _big.write(b'0' * 2 ** 20)\n"))
     report = graded(folder)
     assert failed(report) == SPHERE_RUN
-    assert "it reached the file-size limit" in reason_of(report, "sphere")
+    assert "it reached the file-size limit" in note_of(report, "part 2")
 
 
 def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
@@ -320,11 +425,12 @@ def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
         "    except OSError:\n"
         "        _time.sleep(0.05)\n"))
     started = time.monotonic()
-    report = graded(folder, time_limit=20)
-    assert time.monotonic() - started < 60
+    # 120 s: the other runs must end within it on a loaded machine.
+    report = graded(folder, time_limit=120)
+    assert time.monotonic() - started < 400     # a guard against a hang only
     assert failed(report) == SPHERE_RUN
     limit = grade.sandbox.Limits().processes
-    assert (f"the run was stopped at the time limit of 20 s (an endless loop, or a run "
+    assert (f"the run was stopped at the time limit of 120 s (an endless loop, or a run "
             f"far slower than the task needs); {limit} processes were running, at the "
             f"process limit ({limit} processes and threads at a time)") in (
         reason_of(report, "sphere"))
@@ -366,7 +472,7 @@ def test_a_classmates_files_are_out_of_reach_and_students_run_at_once(tmp_path, 
         "    print('alice could not reach bob:', type(_error).__name__)\n"))
     before = {p.name: p.read_bytes() for p in bob.rglob("*") if p.is_file()}
     out = tmp_path / "out"
-    rows = grade.grade_class(root, out, time_limit=120, jobs=2, sandboxed=True, seed=5)
+    rows = grade.grade_class(root, out, time_limit=300, jobs=2, sandboxed=True, seed=5)
     reports = {entry.name: report for entry, report in rows}
     assert failed(reports["alice"]) == failed(reports["bob"]) == set()
     assert "alice could not reach bob: FileNotFoundError" in (

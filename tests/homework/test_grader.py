@@ -21,7 +21,7 @@ import pytest
 from robots.homework import grade, starter
 from robots.homework.grade import CRITERIA, tolerances
 
-from conftest import ROOT
+from conftest import ROOT, SOLUTIONS
 from submission_kit import (ALL, SPHERE_RUN, criteria, failed, graded,
                             reasons, reference, seed)
 
@@ -37,24 +37,27 @@ SEEDED = {
     "flipped plane normal": (
         "vs050_plane_constraints.py", "    return planes\n",
         "    planes[1] = (planes[1][0], -planes[1][1])\n    return planes\n",
-        criteria("planes", "cube", "cube_ends"),
-        "the x max face with an outward normal: the tip starts 'behind' it and "
-        "its VFI pushes the tip out through that face"),
+        criteria("planes", "figures"),
+        "the x max face with an outward normal: in the script's own run its VFI "
+        "pushes the tip out through that face, so the figures are not the grader's "
+        "run with the homework's cube"),
     "shaft missing": (
         "robots/vs050.py",
         "        robot.set_effector(1 + 0.5 * E_ * VS050RobotDH.SHAFT_LENGTH * k_)\n", "",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets"),
+        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures",
+                 "smooth"),
         "the controller moves the flange, so the real tip is 20 cm off everywhere, "
         "and the shaft's line meets p2 behind the flange"),
     "no VFI": (
         "vs050_common.py", "            controller.set_inequality_constraint(W, w)\n", "",
-        criteria("cube", "cube_ends", "sphere"),
-        "nothing keeps the tip in the cube nor the shaft in the sphere; the "
-        "targets of part 2 are reached all the same"),
+        criteria("figures"),
+        "the script's own loop drops the VFI: the grader's runs (its own loop, with "
+        "these rows) are right, the figures show another motion"),
     "wrong DH row": (
         "robots/vs050.py", "[0.0, 0.25, 0.01, 0.0, 0.0, 0.0],",
         "[0.0, 0.25, 0.0, 0.0, 0.0, 0.0],",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets"),
+        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures",
+                 "smooth"),
         "a = 0.01 of joint 3 forgotten: the real tip is 1 cm from where the "
         "controller believes it is"),
     "jerky gain": (
@@ -68,16 +71,13 @@ SEEDED = {
         "}", criteria("figures"), "part 1 writes no figure of the six distances"),
     "wrong interface": (
         "vs050_plane_constraints.py",
-        [("def simulate(parameters=DEFAULTS, targets=TARGETS):",
-          "def run_part_1(parameters=DEFAULTS, targets=TARGETS):"),
-         ("               simulate, make_figures", "               run_part_1, make_figures")],
-        None, criteria("cube", "cube_ends", "smooth"),
-        "part 1's simulate() renamed: the script still runs, the grader finds no simulate()"),
-    "prints a traceback": (
-        "vs050_entry_sphere_constraint.py", "from dataclasses import dataclass\n",
-        "import traceback\ntry:\n    1 / 0\nexcept ZeroDivisionError:\n"
-        "    traceback.print_exc()\nfrom dataclasses import dataclass\n",
-        SPHERE_RUN, "part 2 swallows an error and prints its traceback"),
+        [("def plane_constraint(robot, planes, vfi_gain):",
+          "def cube_constraint(robot, planes, vfi_gain):"),
+         ("                           plane_constraint(robot, named_planes, ",
+          "                           cube_constraint(robot, named_planes, ")],
+        None, criteria("plane_rows", "cube", "cube_ends", "figures", "smooth"),
+        "part 1's plane_constraint() renamed: the script still runs, the grader finds "
+        "no plane_constraint() for its rows nor for its loop"),
     "targets clipped, no VFI": (
         "vs050_plane_constraints.py",
         [("        return np.vstack(rows), vfi_gain * distances, distances\n",
@@ -86,11 +86,9 @@ SEEDED = {
           "    clipped = [nearest_cube_point(position(t)) for t in targets]\n"
           "    targets = [float(x) * i_ + float(y) * j_ + float(z) * k_ for x, y, z in clipped]\n"
           "    run = simulate_targets(robot, VS050RobotDH.INITIAL_Q, targets,")],
-        None, criteria("plane_rows", "cube"),
-        "no constraint at all, the targets clipped to the cube: the rows are no VFI; "
-        "on the homework's targets the motion stays in the cube, but towards some of "
-        "the grader's the tip's curved path cuts across a face (by 1.1 mm with the "
-        "tests' seed)"),
+        None, criteria("plane_rows", "cube", "cube_ends", "figures"),
+        "no constraint at all, the targets clipped to the cube: the rows are no VFI, "
+        "and the grader's own loop with them takes the tip out of the cube"),
     "VFI on the distance, not its square": (
         "vs050_entry_sphere_constraint.py",
         "        return J_D, w, np.array([np.sqrt(D)])\n",
@@ -164,7 +162,7 @@ def test_reference_passes_every_criterion(reference_report):
     assert reference_report["sandboxed"] and not reference_report["warnings"]
     # Each run stayed far inside the time limit, and left nothing running.
     for run in reference_report["runs"].values():
-        assert run["problem"] is None and run["seconds"] < 60
+        assert run["problem"] is None
         assert not run["timed_out"] and run["exit_code"] == 0
     # The parameters are within the stated ranges: no note says otherwise.
     assert not any("outside the ranges" in note for note in reference_report["notes"])
@@ -175,21 +173,16 @@ def test_correct_work_within_the_stated_ranges_passes(correct):
     assert failed(report) == set(), f"{name}:\n{grade.format_report(report)}"
 
 
-def test_q0_typed_to_three_decimals_passes(tmp_path):
+def test_the_graders_runs_start_at_the_homeworks_q0(tmp_path):
+    """q(0) typed to two decimals in the model: the grader's own runs start
+    at the homework's q(0) all the same (the loop is the grader's), and only
+    the script's own run, in the figures, starts elsewhere: 2.8 mrad, less
+    than the figures' tolerance."""
     folder = seed(reference(tmp_path / "sub"), "robots/vs050.py",
                   "INITIAL_Q = np.array([0.0, pi / 3, pi / 3, 0.0, pi / 3, 0.0])",
-                  "INITIAL_Q = np.array([0.0, 1.047, 1.047, 0.0, 1.047, 0.0])")
+                  "INITIAL_Q = np.array([0.0, 1.05, 1.05, 0.0, 1.05, 0.0])")
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
-    # Typed to two decimals it is not the homework's q(0), and the message
-    # prints the difference, not rounded values.
-    seed(folder, "robots/vs050.py", "[0.0, 1.047, 1.047, 0.0, 1.047, 0.0]",
-         "[0.0, 1.05, 1.05, 0.0, 1.05, 0.0]")
-    report = graded(folder)
-    assert failed(report) == criteria("cube", "cube_ends", "sphere", "sphere_targets",
-                                      "smooth")
-    assert ("q[0] is not the homework's q(0): joint 2 differs by 2.80e-03 rad "
-            "(allowed 0.001 rad)") in reasons(report)[criteria("cube").pop()]
 
 
 def test_the_lessons_gains_are_outside_the_ranges_and_the_report_says_so(tmp_path):
@@ -206,10 +199,104 @@ def test_the_lessons_gains_are_outside_the_ranges_and_the_report_says_so(tmp_pat
 
 
 def test_untouched_starter_fails_every_criterion_clearly(starter_report):
+    """Each stub is named once, where it is called; what the model's stub
+    stops reads "not run", and every line of the report fits 100 columns."""
     assert failed(starter_report) == ALL
-    for number, reason in reasons(starter_report).items():
-        assert "NotImplementedError" in reason and "not written yet" in reason, reason
-        assert "Traceback" not in reason
+    text = grade.format_report(starter_report)
+    assert all(len(line) <= 100 for line in text.splitlines()), text
+    assert "Traceback" not in text
+    flat = " ".join(text.split())
+    assert flat.count("NotImplementedError: VS050RobotDH.kinematics") == 1, text
+    for key in ("cube", "cube_ends", "sphere", "sphere_targets", "figures", "smooth"):
+        assert "not run: VS050RobotDH.kinematics() failed (see criterion 1)" in (
+            reasons(starter_report)[criteria(key).pop()])
+    for key, stub in (("planes", "cube_planes"), ("plane_rows", "plane_constraint"),
+                      ("sphere_row", "sphere_constraint")):
+        reason = reasons(starter_report)[criteria(key).pop()]
+        assert f"NotImplementedError: {stub}:" in reason and "not written yet" in reason
+
+
+#: Correct work in the forms the grader must accept, all in one submission:
+#: a caught exception whose traceback is logged, the distances drawn as
+#: scatter points (part 1) and as steps (part 2), a constant curve where the
+#: right answer is constant (the y faces stay 25 mm away), a .venv inside,
+#: and the files uploaded flat (no robots folder).
+FORMS = [
+    ("vs050_entry_sphere_constraint.py", "from dataclasses import dataclass\n",
+     "import traceback\ntry:\n    1 / 0\nexcept ZeroDivisionError:\n"
+     "    traceback.print_exc()\nfrom dataclasses import dataclass\n"),
+    ("vs050_plane_constraints.py",
+     '        ax.plot(simulation.time, 1e3 * simulation.distances[:, p], color="C0")\n',
+     '        shown = 1e3 * simulation.distances[:, p]\n'
+     '        if p in (2, 3):    # the y faces: 25 mm throughout\n'
+     '            shown = np.full(len(shown), 25.0)\n'
+     '        ax.scatter(simulation.time, shown, s=1, color="C0")\n'),
+    ("vs050_entry_sphere_constraint.py",
+     "    ax.plot(simulation.time, 1e3 * simulation.shaft_distance, color=\"C0\",\n",
+     "    ax.step(simulation.time, 1e3 * simulation.shaft_distance, color=\"C0\",\n"),
+]
+
+
+@pytest.fixture(scope="module")
+def correct_forms(tmp_path_factory):
+    folder = reference(tmp_path_factory.mktemp("forms") / "sub")
+    for file, old, new in FORMS:
+        seed(folder, file, old, new)
+    (folder / ".venv" / "bin").mkdir(parents=True)
+    (folder / ".venv" / "bin" / "python").write_text("#!/bin/sh\nexit 1\n")
+    (folder / "robots" / "vs050.py").rename(folder / "vs050.py")
+    (folder / "robots" / "__init__.py").rename(folder / "__init__.py")
+    (folder / "robots").rmdir()
+    return graded(folder)
+
+
+def test_correct_work_passes_in_every_form(correct_forms):
+    report = correct_forms
+    assert failed(report) == set(), grade.format_report(report)
+    assert "Traceback" in report["runs"]["sphere"]["stderr_tail"]      # it was logged
+    assert any(note.startswith("skipped the tool folder(s) .venv (1 file(s))")
+               for note in report["notes"]), report["notes"]
+    assert any(note.startswith("the files were uploaded flat") for note in report["notes"])
+
+
+def test_the_graders_run_is_the_reference_run():
+    """The grader's own loop, fed the reference's answers, gives the
+    reference's own trajectory (its simulate(), run in this process)."""
+    import importlib.util
+    import sys
+
+    from dqrobotics import E_, i_, j_, k_, vec8
+
+    from robots import VS050RobotDH
+
+    sys.path.insert(0, str(SOLUTIONS))
+    try:
+        spec = importlib.util.spec_from_file_location("_planes", SOLUTIONS / "vs050_plane_constraints.py")
+        planes = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(planes)
+    finally:
+        sys.path.pop(0)
+    own = planes.simulate().q
+    robot = VS050RobotDH.kinematics()
+    shape = grade.homework_shape("plane", 5.0)
+    constraint = planes.plane_constraint(robot, [
+        (name, n[0] * i_ + n[1] * j_ + n[2] * k_ + E_ * d) for name, n, d in shape["planes"]],
+        5.0)
+
+    class Local:       # the calls, answered here instead of in the sandbox
+        strays = 0
+
+        def call(self, name, configurations):
+            answers = []
+            for q in configurations:
+                W, w = constraint(np.array(q))[:2]
+                answers.append({"values": {"x": list(vec8(robot.fkm(q))),
+                                           "J": np.asarray(robot.pose_jacobian(q)).tolist(),
+                                           "W": W.tolist(), "w": w.tolist()}})
+            return {"ok": True, "values": answers}
+    found = grade.integrate(Local(), [grade.hw.PLANE_TARGETS], (4.0, 0.01, 5.0))[0]
+    assert found["ok"]
+    assert np.abs(found["values"] - own).max() < 1e-9
 
 
 def test_seeded_wrong_submission_fails_exactly_its_criteria(seeded):
@@ -221,12 +308,11 @@ def test_seeded_messages_name_the_mistake(seeded):
     name, _, report = seeded
     words = {"flipped plane normal": ("planes", "plane 2 (x max): its normal points out"),
              "shaft missing": ("model", "shaft (the effector) is missing"),
-             "no VFI": ("cube", "the tip leaves the cube"),
+             "no VFI": ("figures", "as the grader computes it"),
              "wrong DH row": ("model", "check row 3 of the DH table"),
              "jerky gain": ("smooth", "jumps by"),
              "figure missing": ("figures", "vs050_plane_distances.png was not written"),
-             "wrong interface": ("cube", "has no attribute 'simulate'"),
-             "prints a traceback": ("sphere", "printed a traceback: ZeroDivisionError"),
+             "wrong interface": ("plane_rows", "has no attribute 'plane_constraint'"),
              "targets clipped, no VFI": ("plane_rows", "no constraint rows at all"),
              "VFI on the distance, not its square": ("sphere_row", "is missing"),
              "fkm NaN away from the task": ("model", "holds NaN or infinite values")}
