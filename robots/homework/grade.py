@@ -161,6 +161,18 @@ def draw_inputs(seed=None):
     )
 
 
+def public_inputs():
+    """The self-check's inputs: the homework's own targets, cube and sphere
+    where the grader draws its own (the rest from a fixed seed)."""
+    inputs = draw_inputs(0)
+    inputs.plane_targets = hw.PLANE_TARGETS.copy()
+    inputs.sphere_targets = hw.SPHERE_TARGETS.copy()
+    inputs.row_cube = (hw.CUBE_CENTRE.copy(), hw.CUBE_HALF_SIDE)
+    inputs.row_sphere = (hw.SPHERE_CENTRE.copy(), hw.SPHERE_RADIUS)
+    inputs.row_vfi_gain = 5.0
+    return inputs
+
+
 def row_shapes(inputs):
     """The grader's own cube and sphere for the row checks, as call arguments."""
     faces = hw.cube_faces(*inputs.row_cube)
@@ -1102,7 +1114,7 @@ SWITCH_INTERVAL = 1e-4
 
 
 def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True,
-          seed=None, slots=None):
+          seed=None, slots=None, inputs=None):
     """Grade one submission (folder or zip); returns the report as a dict.
 
     :param time_limit: wall-clock limit of each run [s].
@@ -1118,7 +1130,7 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         why = sandbox.probe()
         if why:
             raise SandboxUnavailable(f"{why}: {sandbox.INSTALL}")
-    inputs = draw_inputs(seed)
+    inputs = inputs or draw_inputs(seed)
     sys.setswitchinterval(SWITCH_INTERVAL)
     report = {"submission": printable(path), "sandboxed": sandboxed,
               "warnings": [] if sandboxed else [sandbox.NO_SANDBOX_WARNING],
@@ -1201,6 +1213,25 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
                              "passed": bool(passed), "reason": printable(reason)})
         report["criteria"] = criteria
     return finish(report)
+
+
+#: What the self-check's report says first.
+SELF_CHECK = ("self-check (python check.py): the grader's judge on the homework's own "
+              "targets, cube and sphere, without its sandbox; the grader also uses "
+              "inputs of its own")
+
+
+def self_check(folder):
+    """The students' check: grade ``folder`` as the grader does, on the
+    public inputs, unsandboxed; print the report. Exit status 0 if every
+    criterion passed."""
+    report = grade(folder, sandboxed=False, inputs=public_inputs())
+    report["warnings"] = [SELF_CHECK]
+    report["notes"] = [note for note in report["notes"]
+                       if not note.startswith("the grader's own targets")]
+    del report["inputs"]
+    print(format_report(report))
+    return 0 if report["passed"] == report["total"] else 1
 
 
 def finish(report):

@@ -31,7 +31,7 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from . import manifest
+from . import manifest, selfcheck
 
 STARTER_NAME = "dq8_homework_starter"
 
@@ -124,6 +124,8 @@ from homework_tolerances.py, where each has its reason:
 {hidden}
 
 {ranges}
+
+Check your work as the grader would, on the homework's own inputs: python check.py
 
 Hand in this whole folder (zipped), with the same file names.
 """
@@ -256,6 +258,7 @@ def write_submission(folder, strip=True):
         (folder / file.path).write_text(text)
     if strip:
         (folder / "README.txt").write_text(readme())
+        selfcheck.write(folder)
     return folder
 
 
