@@ -56,7 +56,10 @@ def _tool_folder(relative_parts, is_dir):
 
 
 def _key(tool):
-    """How a skipped tool folder is counted: __pycache__ as compiled files."""
+    """How a skipped tool folder is counted: __pycache__ as compiled files,
+    the self-check's copy of the grader not at all (the starter has it)."""
+    if tool == "dq8_check":
+        return "self-check"
     return "bytecode" if tool == "__pycache__" else "tool:" + tool
 
 

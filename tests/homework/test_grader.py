@@ -11,6 +11,7 @@ in test_submissions.py.
 """
 import csv
 import json
+import os
 import re
 import subprocess
 import sys
@@ -214,6 +215,28 @@ def test_untouched_starter_fails_every_criterion_clearly(starter_report):
                       ("sphere_row", "sphere_constraint")):
         reason = reasons(starter_report)[criteria(key).pop()]
         assert f"NotImplementedError: {stub}:" in reason and "not written yet" in reason
+
+
+def test_students_check_their_work_with_check_py(starter_files, starter_report, tmp_path):
+    """python check.py in the starter, without bubblewrap: the grader's
+    judge on the homework's own inputs; for the untouched starter it prints
+    what the grader printed for the criteria no hidden input changes."""
+    import shutil
+
+    folder = shutil.copytree(starter_files[0], tmp_path / "starter")
+    assert "python check.py" in (folder / "README.txt").read_text()
+    environment = dict(os.environ, DQ8_BWRAP="/nonexistent/bwrap")
+    done = subprocess.run([sys.executable, "check.py"], cwd=folder, capture_output=True,
+                          text=True, env=environment, timeout=900)
+    assert done.returncode == 1, done.stderr
+    printed = done.stdout
+    assert printed.splitlines()[1].startswith("self-check (python check.py)")
+    assert "0/10 criteria passed" in printed
+    graded_text = grade.format_report(starter_report)
+    for number in (1, 2, 4):
+        line = next(l for l in graded_text.splitlines() if l[6:8] == f"{number:>2}")
+        assert line in printed.splitlines(), line
+    assert "dq8_check" not in printed
 
 
 #: Correct work in the forms the grader must accept, all in one submission:
@@ -563,8 +586,13 @@ def test_a_grader_failure_on_one_submission_does_not_stop_the_class(tmp_path, mo
 
 def test_starter_has_the_interface_and_states_the_task(starter_files):
     folder, _ = starter_files
-    assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.py")) == sorted(
-        file.path for file in grade.manifest.FILES)
+    assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.py")
+                  if "dq8_check" not in p.parts) == sorted(
+        [file.path for file in grade.manifest.FILES] + ["check.py"])
+    # The self-check's judge is the grader's modules and numbers, no reference.
+    judge = {p.name for p in (folder / "dq8_check").rglob("*.py")}
+    assert judge == {"__init__.py", "manifest.py", "geometry.py", "sandbox.py", "runner.py",
+                     "submissions.py", "grade.py", "homework_tolerances.py"}
     for file in grade.manifest.FILES:
         text = (folder / file.path).read_text()
         assert "SOLUTION" not in text and "# STARTER" not in text, file.path
