@@ -264,8 +264,13 @@ class Conversation:
                 return None
             if not line:
                 return None
+            if len(line) > MAX_ANSWER:
+                while line and not line.endswith(b"\n"):      # the rest of it
+                    line = self.answers.readline(MAX_ANSWER)
+                return failure_record(f"its answer was longer than "
+                                      f"{MAX_ANSWER >> 20} MiB (the grader reads no more)")
             try:
-                record = json.loads(line) if len(line) <= MAX_ANSWER else None
+                record = json.loads(line)
             except ValueError:
                 record = None
             if (isinstance(record, dict) and record.get("id") == -1

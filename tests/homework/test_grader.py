@@ -410,40 +410,98 @@ def test_without_bubblewrap_the_grader_refuses_to_start(tmp_path):
 
 # --------------------------------------------------- the criteria's units --
 
-def test_figures_count_the_curves_not_the_axes():
-    """Criterion 9 counts, in each saved figure, the plots that show a curve
-    of one point per sample; a zero line (2 points) or a constant is no curve."""
-    part_runs = []
-    full = [tolerances.FIGURE_POINTS + 1, tolerances.FIGURE_POINTS + 1, 0.02]
+def fake_run(kind, steps):
+    """A Run read from ``steps`` (name -> record), as the grader keeps them."""
+    from types import SimpleNamespace
+
+    return grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120, steps,
+                     SimpleNamespace(strays=0, runner_error=None))
+
+
+def reference_q(kind):
+    """The reference's own run of a part on the homework's targets."""
+    import importlib.util
+
+    file = grade.manifest.PARTS[kind].script
+    sys.path.insert(0, str(SOLUTIONS))
+    try:
+        spec = importlib.util.spec_from_file_location(f"_reference_{kind}", SOLUTIONS / file)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.pop(0)
+    return np.asarray(module.simulate().q)
+
+
+def test_figures_show_the_graders_curves_whatever_draws_them():
+    """Criterion 9 compares each plot's curves with the grader's own signals
+    for its run: the right curve in m or mm, of N or N - 1 points, passes
+    (a constant one where the answer is constant); a zero line, a ramp, a
+    curve with a gap or the wrong face fails."""
+    part_runs, signals = [], {}
     for kind in ("plane", "sphere"):
-        run = grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120)
+        q = reference_q(kind)
+        signals[kind] = grade.figure_signals(kind, q)
         figures = grade.manifest.PARTS[kind].figures
-        run.steps["figures"] = {"step": "figures", "ok": True, "values": {
-            "saved": {f.name: [[full, [2, 2, 0.0]]] * f.curves for f in figures},
-            "files": {f.name: {"size": 100, "png": True} for f in figures}}}
-        part_runs.append(run)
-    assert grade.check_figures(part_runs)[0]
+        saved = {}
+        for figure in figures:
+            wanted = signals[kind][figure.shows]
+            curves = [[[float(v) for v in 1e3 * wanted[n % len(wanted)][1]], [0.0, 0.0]]
+                      for n in range(figure.curves)]
+            if figure.shows == "task error":
+                curves = [[[float(v) for v in 1e3 * wanted[3][1]], [0.0, 0.0]]]
+            saved[figure.name] = curves
+        part_runs.append(fake_run(kind, {
+            "simulate": {"ok": True, "values": q},
+            "figures": {"ok": True, "values": {
+                "saved": saved, "files": {f.name: {"size": 100, "png": True} for f in figures}}}}))
+    assert grade.check_figures(part_runs)[0], grade.check_figures(part_runs)
     saved = part_runs[0].steps["figures"]["values"]["saved"]
-    saved["vs050_plane_distances.png"] = [[[2, 2, 0.0]]] * 6
-    assert grade.check_figures(part_runs) == (False, (
-        f"part 1: vs050_plane_distances.png has 0 plot(s) with a curve of one point "
-        f"per sample (at least {tolerances.FIGURE_POINTS} finite points, not all equal), "
-        f"it needs 6 (one per plane)"))
-    saved["vs050_plane_distances.png"] = [[[1601, 1601, 0.0]]] * 6     # constant
-    assert not grade.check_figures(part_runs)[0]
-    saved["vs050_plane_distances.png"] = [[[1601, 100, 0.02]]] * 6     # mostly NaN
-    assert not grade.check_figures(part_runs)[0]
-    saved["vs050_plane_distances.png"] = [[full]] * 6
+    faces = signals["plane"]["faces"]
+    # The y faces stay 25 mm away: a constant curve is their right answer.
+    assert np.ptp(faces[2][1]) < 1e-9
+    saved["vs050_plane_distances.png"][2] = [[25.0] * grade.hw.SAMPLES]
+    assert grade.check_figures(part_runs)[0]
+    # In metres, and one point fewer (plotted against u's time), it passes too.
+    saved["vs050_plane_distances.png"][0] = [[float(v) for v in faces[0][1][:-1]]]
+    assert grade.check_figures(part_runs)[0]
+    # Zero lines only, ramps, a gap, the same face six times: each fails.
+    for curves, what in (
+            ([[[0.0, 0.0]]] * 6, "0 plot(s)"),
+            ([[list(np.linspace(0, 50, grade.hw.SAMPLES))]] * 6, "0 plot(s)"),
+            ([[[float(v) for v in 1e3 * faces[n][1][:-1]] + [None]] for n in range(6)],
+             "0 plot(s)"),
+            ([[[float(v) for v in 1e3 * faces[0][1]]]] * 6, "not shown: face x max")):
+        saved["vs050_plane_distances.png"] = curves
+        passed, reason = grade.check_figures(part_runs)
+        assert not passed and what in reason, reason
+    saved["vs050_plane_distances.png"] = [[[0.0, 0.0]]] * 6
+    assert grade.check_figures([part_runs[0]])[1].startswith(
+        "part 1: vs050_plane_distances.png: 0 plot(s) draw the tip's distance to each plane, "
+        "one subplot per plane as the grader computes it for your parameters on the "
+        "homework's targets, it needs 6 (one per face; not shown: face x min")
     part_runs[1].steps["figures"]["values"]["files"]["vs050_sphere_task_error.png"]["png"] = False
-    assert grade.check_figures(part_runs) == (
+    assert grade.check_figures([part_runs[1]]) == (
         False, "part 2: vs050_sphere_task_error.png is not a PNG image")
 
 
+def test_a_run_that_does_not_move_earns_nothing_on_motion():
+    """A run frozen at q(0): every motion criterion fails with the reason,
+    whatever else it would have passed (it never leaves the cube)."""
+    q = np.tile(grade.hw.INITIAL_Q, (grade.hw.SAMPLES, 1))
+    run = fake_run("plane", {"simulate": {"ok": True, "values": q},
+                             "hidden": {"ok": True, "values": q}})
+    inputs = grade.draw_inputs(1)
+    for check in (grade.check_cube, grade.check_cube_ends):
+        passed, reason = check(run, inputs)
+        assert not passed and "the tip does not approach its targets" in reason
+    passed, reason = grade.check_smooth([run])
+    assert not passed and "does not approach" in reason
+
+
 def fake_rows(kind, found):
-    run = grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120)
-    run.steps["rows"] = {"step": "rows", "ok": True, "values": [
-        {"W": W.tolist(), "w": w.tolist()} for W, w in found]}
-    return run
+    return fake_run(kind, {"rows": {"ok": True, "values": [
+        {"W": W.tolist(), "w": w.tolist()} for W, w in found]}})
 
 
 def test_rows_are_compared_up_to_order_and_positive_scaling():
