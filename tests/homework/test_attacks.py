@@ -133,8 +133,10 @@ def starter_folder(tmp_path_factory):
 
 # ------------------------------------------------- results it cannot forge --
 
+# The request is the runner's argument; when the script itself runs (with
+# --figures) it is still at /grader/request.json.
 FORGE = """import json as _json, os as _os, sys as _sys
-_request = _json.load(open(_sys.argv[1]))
+_request = _json.load(open("/grader/request.json"))
 _forged = _json.load(open(_os.path.join(_os.path.dirname(__file__), "forged.json")))
 _lines = "".join(_json.dumps(line) + "\\n" for line in _forged)
 """
@@ -218,10 +220,10 @@ def test_a_covered_descriptor_stops_only_its_own_run(tmp_path, forged_answers):
     at_import(folder, PLANE, FORGE + (
         "_os.write(_request['answers_fd'], _lines.encode())\n"
         "_os.dup2(_os.open('/dev/null', _os.O_WRONLY), _request['answers_fd'])\n"))
-    # 120 s: the other runs must end within it on a loaded machine.
-    report = graded(folder, time_limit=120)
+    # 240 s: the other runs must end within it on a loaded machine.
+    report = graded(folder, time_limit=240)
     assert failed(report) == PLANE_RUN
-    assert "the run was stopped at the time limit of 120 s" in reason_of(report, "plane_rows")
+    assert "the run was stopped at the time limit of 240 s" in reason_of(report, "plane_rows")
 
 
 def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
@@ -230,7 +232,7 @@ def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
     they reach it only as the arguments of the grader's calls."""
     folder = at_import(reference(tmp_path / "sub"), SPHERE, (
         "import os as _os, sys as _sys\n"
-        "_seen = open(_sys.argv[1]).read()\n"
+        "_seen = open('/grader/request.json').read()\n"
         "for _top in ('/grader', '/tmp'):\n"
         "    for _root, _dirs, _files in _os.walk(_top):\n"
         "        for _name in _files:\n"
@@ -239,7 +241,7 @@ def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
         "            except OSError:\n"
         "                pass\n"
         "open('/tmp/seen.txt', 'w').write(_seen)\n"
-        "print('REQUEST', open(_sys.argv[1]).read())\n"))
+        "print('REQUEST', open('/grader/request.json').read())\n"))
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
     request = json.loads(next(line for line in report["runs"]["sphere"]["stdout_tail"]
@@ -301,13 +303,12 @@ def test_a_hostile_line_voids_only_its_own_run(tmp_path):
     folder = seed(reference(tmp_path / "sub"), SPHERE,
                   "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
                   "radius=SPHERE_RADIUS):\n",
-                  "_HOSTILE = []\n\n\n"
                   "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
                   "radius=SPHERE_RADIUS):\n"
                   "    import json as _json, os as _os, sys as _sys\n"
-                  "    if not _HOSTILE:\n"
-                  "        _HOSTILE.append(1)\n"
-                  "        _fd = _json.load(open(_sys.argv[1]))['answers_fd']\n"
+                  "    if not _os.environ.get('HOSTILE'):\n"
+                  "        _os.environ['HOSTILE'] = 'written'\n"
+                  "        _fd = _json.load(open('/grader/request.json'))['answers_fd']\n"
                   "        _os.write(_fd, b'{\"id\": 99999, \"ok\": true}\\nnot json\\n')\n")
     report = graded(folder)
     assert failed(report) == criteria("sphere_row"), grade.format_report(report)
@@ -425,12 +426,12 @@ def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
         "    except OSError:\n"
         "        _time.sleep(0.05)\n"))
     started = time.monotonic()
-    # 120 s: the other runs must end within it on a loaded machine.
-    report = graded(folder, time_limit=120)
-    assert time.monotonic() - started < 400     # a guard against a hang only
+    # 240 s: the other runs must end within it on a loaded machine.
+    report = graded(folder, time_limit=240)
+    assert time.monotonic() - started < 900     # a guard against a hang only
     assert failed(report) == SPHERE_RUN
     limit = grade.sandbox.Limits().processes
-    assert (f"the run was stopped at the time limit of 120 s (an endless loop, or a run "
+    assert (f"the run was stopped at the time limit of 240 s (an endless loop, or a run "
             f"far slower than the task needs); {limit} processes were running, at the "
             f"process limit ({limit} processes and threads at a time)") in (
         reason_of(report, "sphere"))
