@@ -1156,6 +1156,11 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         if missing:
             report["notes"].append(f"missing files: {', '.join(missing)}")
         box = sandbox.Sandbox(enabled=sandboxed)
+        # Which isolation (sandbox.py's mode and sentence), in every report.
+        report["isolation"] = {
+            "mode": getattr(box, "mode", "bubblewrap" if sandboxed else "none"),
+            "description": getattr(box, "description", "each run in a bubblewrap sandbox"
+                                   if sandboxed else "no isolation (--no-sandbox)")}
 
         def one(kind):
             copy = scratch / kind / "submission"
@@ -1273,6 +1278,8 @@ def format_report(report):
     for c in report["criteria"]:
         lines.append(wrapped(f"{'PASS' if c['passed'] else 'FAIL'}  {c['number']:>2} "
                              f"{c['key']:<15}", c["reason"]))
+    if report.get("isolation"):
+        lines.append(wrapped("isolation: ", report["isolation"]["description"]))
     lines.append(f"{report['passed']}/{report['total']} criteria passed")
     if "inputs" in report:
         lines.append(f"(the grader's own inputs were drawn with --seed {report['inputs']['seed']})")
