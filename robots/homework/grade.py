@@ -1240,6 +1240,8 @@ def self_check(folder):
     report["notes"] = [note for note in report["notes"]
                        if not note.startswith("the grader's own targets")]
     del report["inputs"]
+    report["isolation"] = {"mode": "none",
+                           "description": "none: the self-check runs your files as you would"}
     print(format_report(report))
     return 0 if report["passed"] == report["total"] else 1
 
