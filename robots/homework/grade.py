@@ -681,11 +681,10 @@ def both_runs(part_run, inputs_targets, judge):
         if why:
             verdicts.append((False, why))
             continue
-        why = approach_problem(part_run.kind, q, targets)
-        if why:
-            verdicts.append((False, f"{label}: {why}"))
-            continue
         passed, text = judge(q, targets)
+        why = approach_problem(part_run.kind, q, targets)
+        if passed and why:      # its own failure says more, when it has one
+            passed, text = False, why
         verdicts.append((passed, f"{label}: {text}"))
     passed = all(ok for ok, _ in verdicts)
     # A failure first: it is what the reader needs; the same reason once.

@@ -271,11 +271,11 @@ def test_a_hard_coded_trajectory_without_the_work_gets_nothing_for_motion(tmp_pa
 
 @pytest.fixture(scope="module")
 def frozen(tmp_path_factory):
-    """A robot that never leaves q(0) (a VFI gain of 1e-9: no face may be
-    approached), with figures that are ramps of the right length."""
+    """A robot that never leaves q(0) (a gain of 1e-9: the task error
+    hardly moves it), with figures that are ramps of the right length."""
     folder = reference(tmp_path_factory.mktemp("frozen") / "sub")
     seed(folder, "vs050_common.py", [
-        ("gain=4.0, damping=0.01, vfi_gain=5.0", "gain=4.0, damping=0.01, vfi_gain=1e-9"),
+        ("gain=4.0, damping=0.01, vfi_gain=5.0", "gain=1e-9, damping=0.01, vfi_gain=5.0"),
         ('    for axis, name in enumerate("xyz"):\n'
          '        ax.plot(time, 1e3 * simulation.task_error[:, axis], linewidth=1,\n',
          '    for axis, name in enumerate("xyz"):\n'

@@ -174,16 +174,19 @@ def test_correct_work_within_the_stated_ranges_passes(correct):
     assert failed(report) == set(), f"{name}:\n{grade.format_report(report)}"
 
 
-def test_the_graders_runs_start_at_the_homeworks_q0(tmp_path):
-    """q(0) typed to two decimals in the model: the grader's own runs start
-    at the homework's q(0) all the same (the loop is the grader's), and only
-    the script's own run, in the figures, starts elsewhere: 2.8 mrad, less
-    than the figures' tolerance."""
+def test_q0_typed_to_three_decimals_passes(tmp_path):
+    """The grader's runs start at the homework's q(0) whatever the model
+    says; the script's own run starts at the model's, and its figures are
+    compared with the grader's run: 0.2 mrad off passes, 2.8 mrad fails."""
     folder = seed(reference(tmp_path / "sub"), "robots/vs050.py",
                   "INITIAL_Q = np.array([0.0, pi / 3, pi / 3, 0.0, pi / 3, 0.0])",
-                  "INITIAL_Q = np.array([0.0, 1.05, 1.05, 0.0, 1.05, 0.0])")
+                  "INITIAL_Q = np.array([0.0, 1.047, 1.047, 0.0, 1.047, 0.0])")
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
+    seed(folder, "robots/vs050.py", "[0.0, 1.047, 1.047, 0.0, 1.047, 0.0]",
+         "[0.0, 1.05, 1.05, 0.0, 1.05, 0.0]")
+    report = graded(folder)
+    assert failed(report) == criteria("figures"), grade.format_report(report)
 
 
 def test_the_lessons_gains_are_outside_the_ranges_and_the_report_says_so(tmp_path):
