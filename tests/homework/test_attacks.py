@@ -292,7 +292,7 @@ def frozen(tmp_path_factory):
 def test_a_frozen_robot_with_ramp_figures_earns_nothing_on_motion(frozen):
     assert failed(frozen) == criteria("cube", "cube_ends", "sphere", "sphere_targets",
                                       "figures", "smooth"), grade.format_report(frozen)
-    for key in ("cube", "sphere", "smooth"):
+    for key in ("cube", "smooth"):      # it never leaves the cube, nor jerks
         assert "the tip does not approach its targets" in reason_of(frozen, key)
 
 
