@@ -223,6 +223,7 @@ class Conversation:
         self.answers_read, self.answers_write = os.pipe()
         self.number, self.strays, self.runner_error = 0, 0, None
         self.calls = self.answers = None
+        self.closed = False
 
     def runner_fds(self):
         return {"calls_fd": self.calls_read, "answers_fd": self.answers_write}
@@ -244,6 +245,9 @@ class Conversation:
         self.calls_read = self.answers_write = -1
 
     def close(self):
+        if self.closed:
+            return
+        self.closed = True
         self._close_runner_ends()
         if self.calls is None:       # never opened: the run did not start
             for fd in (self.calls_write, self.answers_read):
@@ -368,6 +372,8 @@ def control_signal(x, J, W, w, target, parameters):
     H = Jt.T @ Jt + damping * np.eye(6)
     f = gain * Jt.T @ error
     try:
+        if not len(W):          # no rows: quadprog takes no empty constraint
+            return quadprog.solve_qp(H, -f)[0]
         return quadprog.solve_qp(H, -f, -W.T, -w)[0]
     except ValueError as error:
         raise Invalid(f"the QP with these rows has no solution (quadprog: {error})") from None
@@ -1165,10 +1171,19 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
             copy = scratch / kind / "submission"
             shutil.copytree(intake.folder, copy)     # a fresh copy for each run
             conversation, results = Conversation(), {}
-            if kind == "model":
-                talk = lambda: talk_model(conversation, results, inputs)  # noqa: E731
-            else:
-                talk = lambda: talk_part(kind, conversation, results, inputs)  # noqa: E731
+
+            def talk():
+                try:
+                    if kind == "model":
+                        talk_model(conversation, results, inputs)
+                    else:
+                        talk_part(kind, conversation, results, inputs)
+                except Exception as error:  # noqa: BLE001 - the grader's own bug
+                    report.setdefault("grader_errors", []).append(traceback.format_exc())
+                    conversation.runner_error = (f"the grader's side failed: "
+                                                 f"{type(error).__name__}: {error}")
+                finally:
+                    conversation.close()     # the run sees EOF and ends
             fds = conversation.runner_fds()
             try:
                 with slots:

@@ -210,20 +210,19 @@ def test_answers_forged_at_import_void_only_their_own_run(forged_at_import):
                                          "the note above)")
 
 
-def test_a_covered_descriptor_stops_only_its_own_run(tmp_path, forged_answers):
+def test_a_covered_descriptor_voids_only_its_own_run(tmp_path, forged_answers):
     """The plane script writes forged answers, then puts /dev/null over the
     answers' descriptor, so that the runner's own answers are lost: the
-    grader waits for an answer that never comes, the time limit ends that
-    run, and nothing forged is used."""
+    forged lines are not the runner's (one answers "ready" twice), so
+    part 1's run is void, and only it; nothing forged is used."""
     folder = reference(tmp_path / "sub")
     (folder / "forged.json").write_text(json.dumps(forged_answers))
     at_import(folder, PLANE, FORGE + (
         "_os.write(_request['answers_fd'], _lines.encode())\n"
         "_os.dup2(_os.open('/dev/null', _os.O_WRONLY), _request['answers_fd'])\n"))
-    # 240 s: the other runs must end within it on a loaded machine.
-    report = graded(folder, time_limit=240)
+    report = graded(folder)
     assert failed(report) == PLANE_RUN
-    assert "the run was stopped at the time limit of 240 s" in reason_of(report, "plane_rows")
+    assert "something other than the grader's runner" in note_of(report, "part 1")
 
 
 def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
