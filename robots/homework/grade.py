@@ -161,6 +161,36 @@ def draw_inputs(seed=None):
     )
 
 
+def sandboxed_run(box, kind, submission, folder, time_limit, inputs, errors=None,
+                  submission_path=None):
+    """One run of ``kind`` ("model", "plane", "sphere") on ``submission`` in
+    ``box`` (a ``sandbox.Sandbox``), the grader's calls made while it runs;
+    returns the :class:`Run`. ``errors`` receives the grader's own tracebacks."""
+    conversation, results = Conversation(), {}
+    errors = [] if errors is None else errors
+
+    def talk():
+        try:
+            if kind == "model":
+                talk_model(conversation, results, inputs)
+            else:
+                talk_part(kind, conversation, results, inputs)
+        except Exception as error:  # noqa: BLE001 - the grader's own bug
+            errors.append(traceback.format_exc())
+            conversation.runner_error = (f"the grader's side failed: "
+                                         f"{type(error).__name__}: {error}")
+        finally:
+            conversation.close()     # the run sees EOF and ends
+
+    fds = conversation.runner_fds()
+    try:
+        outcome = box.run(dict(kind=kind, **fds), submission, folder, time_limit,
+                          pass_fds=tuple(fds.values()), talk=talk)
+    finally:
+        conversation.close()
+    return Run(kind, outcome, box.limits, time_limit, results, conversation, submission_path)
+
+
 def public_inputs():
     """The self-check's inputs: the homework's own targets, cube and sphere
     where the grader draws its own (the rest from a fixed seed)."""
@@ -1170,29 +1200,10 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         def one(kind):
             copy = scratch / kind / "submission"
             shutil.copytree(intake.folder, copy)     # a fresh copy for each run
-            conversation, results = Conversation(), {}
-
-            def talk():
-                try:
-                    if kind == "model":
-                        talk_model(conversation, results, inputs)
-                    else:
-                        talk_part(kind, conversation, results, inputs)
-                except Exception as error:  # noqa: BLE001 - the grader's own bug
-                    report.setdefault("grader_errors", []).append(traceback.format_exc())
-                    conversation.runner_error = (f"the grader's side failed: "
-                                                 f"{type(error).__name__}: {error}")
-                finally:
-                    conversation.close()     # the run sees EOF and ends
-            fds = conversation.runner_fds()
-            try:
-                with slots:
-                    outcome = box.run(dict(kind=kind, **fds), copy, scratch / kind / "run",
-                                      time_limit, pass_fds=tuple(fds.values()), talk=talk)
-            finally:
-                conversation.close()
-            return Run(kind, outcome, box.limits, time_limit, results, conversation,
-                       None if sandboxed else str(copy))
+            with slots:
+                return sandboxed_run(box, kind, copy, scratch / kind / "run", time_limit,
+                                     inputs, report.setdefault("grader_errors", []),
+                                     None if sandboxed else str(copy))
 
         with ThreadPoolExecutor(max_workers=min(jobs, len(KINDS))) as pool:
             runs = dict(zip(KINDS, pool.map(one, KINDS)))

@@ -71,8 +71,8 @@ def probed(tmp_path_factory, server):
     (submission / "robots").mkdir(parents=True)
     (submission / "robots" / "__init__.py").write_text(PROBE.replace("PORT", str(port)))
     box = sandbox.Sandbox()
-    request = grade.requests(grade.draw_inputs(1))["model"]
-    outcome = box.run(request, submission, folder / "run", time_limit=60)
+    outcome = grade.sandboxed_run(box, "model", submission, folder / "run", 60,
+                                  grade.draw_inputs(1)).outcome
     line = next(line for line in outcome.stdout.splitlines() if line.startswith("PROBE "))
     return json.loads(line[len("PROBE "):]), outcome, submission, connections
 
@@ -130,9 +130,9 @@ def test_the_cpu_time_limit_is_named(tmp_path):
         "import resource\nresource.setrlimit(resource.RLIMIT_CPU, (1, 60))\n"
         "while True:\n    pass\n")
     box = sandbox.Sandbox()
-    request = grade.requests(grade.draw_inputs(1))["model"]
-    outcome = box.run(request, submission, tmp_path / "run", time_limit=60)
-    run = grade.Run("model", outcome, box.limits, 60)
+    run = grade.sandboxed_run(box, "model", submission, tmp_path / "run", 60,
+                              grade.draw_inputs(1))
+    outcome = run.outcome
     assert outcome.exit_code == 128 + 24
     assert run.value("fkm") == (None, "the run was killed (SIGXCPU): it reached the "
                                       "CPU-time limit (61 s)")
