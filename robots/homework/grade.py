@@ -780,8 +780,13 @@ def check_planes(plane_run):
     values, why = plane_run.value("planes")
     if why:
         return False, f"cube_planes() failed: {why}"
+    if not (isinstance(values, dict) and isinstance(values.get("names"), list)):
+        return False, "cube_planes() gave an answer that is not the runner's: not graded"
     names = [printable(name) for name in values["names"]]
-    planes = array(values["planes"], "cube_planes()")
+    try:
+        planes = array(values.get("planes"), "cube_planes()")
+    except ValueError as error:
+        return False, str(error)
     tolerance = tolerances.GEOMETRY_TOLERANCE
     if planes.ndim != 2 or len(planes) != 6 or planes.shape[1] != 8:
         return False, f"cube_planes() must give 6 planes, it gave {len(planes)}"
@@ -872,6 +877,8 @@ def rows_found(part_run, call):
     if why:
         return None, f"{call} failed: {why}"
     found = []
+    if not isinstance(values, list):
+        return None, f"{call} gave an answer that is not the runner's: not graded"
     for entry in values:
         try:
             found.append((array(entry["W"], "W"), array(entry["w"], "w")))
