@@ -741,7 +741,10 @@ def check_model(model_run, inputs):
     if why:
         return False, f"fkm(q) failed: {why}"
     count = len(inputs.model_configurations)
-    tips = array(values, "fkm(q)")
+    try:
+        tips = array(values, "fkm(q)")
+    except ValueError as error:
+        return False, str(error)
     if tips.shape != (count, 8):
         return False, f"fkm(q) gave {tips.shape[1:] or 'no'} coefficients, a pose has 8"
     why = not_finite(tips, "fkm(q)")
@@ -757,7 +760,10 @@ def check_model(model_run, inputs):
                       f"allowed {tolerance:g})")
     reason = f"fkm(q) differs from the DH table with the shaft by up to {tip_error:.3g}"
     values, why = model_run.value("frames")
-    frames = None if why else array(values, "raw_fkm(q, i)")
+    try:
+        frames = None if why else array(values, "raw_fkm(q, i)")
+    except ValueError:
+        frames = None
     if frames is None or frames.shape != (count, 6, 8) or not np.all(np.isfinite(frames)):
         return False, reason
     for joint in range(6):
