@@ -339,8 +339,8 @@ def test_a_carriage_return_in_a_message_cannot_print_a_pass(tmp_path):
                                       "smooth")
     text = grade.format_report(report)
     line = text[text.index("FAIL   6"):text.index("FAIL   7")]
-    assert "it stopped with: \\rPASS   6 sphere_row     all good\\u001b[2K" in " ".join(
-        line.split())
+    shown = "it stopped with: \\rPASS   6 sphere_row     all good\\u001b[2K"
+    assert " ".join(shown.split()) in " ".join(line.split())     # wrapped
 
 
 def test_bytes_that_are_not_utf8_do_not_crash_the_grading(tmp_path):
