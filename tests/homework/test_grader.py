@@ -57,8 +57,7 @@ SEEDED = {
     "wrong DH row": (
         "robots/vs050.py", "[0.0, 0.25, 0.01, 0.0, 0.0, 0.0],",
         "[0.0, 0.25, 0.0, 0.0, 0.0, 0.0],",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures",
-                 "smooth"),
+        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures"),
         "a = 0.01 of joint 3 forgotten: the real tip is 1 cm from where the "
         "controller believes it is"),
     "jerky gain": (
@@ -87,9 +86,10 @@ SEEDED = {
           "    clipped = [nearest_cube_point(position(t)) for t in targets]\n"
           "    targets = [float(x) * i_ + float(y) * j_ + float(z) * k_ for x, y, z in clipped]\n"
           "    run = simulate_targets(robot, VS050RobotDH.INITIAL_Q, targets,")],
-        None, criteria("plane_rows", "cube", "cube_ends", "figures"),
+        None, criteria("plane_rows", "cube", "cube_ends", "figures", "smooth"),
         "no constraint at all, the targets clipped to the cube: the rows are no VFI, "
-        "and the grader's own loop with them takes the tip out of the cube"),
+        "and the grader's own loop with them takes the tip out of the cube, towards "
+        "the targets, not where each segment should end"),
     "VFI on the distance, not its square": (
         "vs050_entry_sphere_constraint.py",
         "        return J_D, w, np.array([np.sqrt(D)])\n",
