@@ -1006,10 +1006,11 @@ def check_sphere_targets(sphere_run, inputs):
 
 
 #: A figure's curve shows one of the grader's signals when it is within this
-#: fraction of the signal's largest magnitude of it at every sample, the
+#: fraction of the signal's largest magnitude of it at every sample (5 %: a
+#: q(0) within Q0_TOLERANCE moves the script's own run that much), the
 #: signal in metres or in millimetres; a constant signal is matched by a
 #: constant curve.
-FIGURE_TOLERANCE = 0.01
+FIGURE_TOLERANCE = 0.05
 UNITS = (1.0, 1e3)
 
 
