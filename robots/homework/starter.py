@@ -33,7 +33,7 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from . import manifest
+from . import manifest, selfcheck
 
 STARTER_NAME = "dq8_homework_starter"
 
@@ -159,6 +159,8 @@ all from homework_tolerances.py:
 {listed}
 
 {hidden}
+
+Check your work as the grader would, on the homework's own inputs: python check.py
 
 Hand in this whole folder (zipped), with the same file names.
 """
@@ -333,6 +335,7 @@ def write_submission(folder, strip=True):
         (folder / file.path).write_text(text)
     if strip:
         (folder / "README.txt").write_text(readme())
+        selfcheck.write(folder)
     return folder
 
 

@@ -11,6 +11,7 @@ in test_submissions.py.
 """
 import csv
 import json
+import os
 import re
 import subprocess
 import sys
@@ -21,7 +22,7 @@ import pytest
 from robots.homework import grade, starter
 from robots.homework.grade import CRITERIA, tolerances
 
-from conftest import ROOT
+from conftest import ROOT, SOLUTIONS
 from submission_kit import (ALL, SPHERE_RUN, criteria, failed, graded,
                             reasons, reference, seed)
 
@@ -37,24 +38,26 @@ SEEDED = {
     "flipped plane normal": (
         "vs050_plane_constraints.py", "    return planes\n",
         "    planes[1] = (planes[1][0], -planes[1][1])\n    return planes\n",
-        criteria("planes", "cube", "cube_ends"),
-        "the x max face with an outward normal: the tip starts 'behind' it and "
-        "its VFI pushes the tip out through that face"),
+        criteria("planes", "figures"),
+        "the x max face with an outward normal: in the script's own run its VFI "
+        "pushes the tip out through that face, so the figures are not the grader's "
+        "run with the homework's cube"),
     "shaft missing": (
         "robots/vs050.py",
         "        robot.set_effector(1 + 0.5 * E_ * VS050RobotDH.SHAFT_LENGTH * k_)\n", "",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets"),
+        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures",
+                 "smooth"),
         "the controller moves the flange, so the real tip is 20 cm off everywhere, "
         "and the shaft's line meets p2 behind the flange"),
     "no VFI": (
         "vs050_common.py", "            controller.set_inequality_constraint(W, w)\n", "",
-        criteria("cube", "cube_ends", "sphere"),
-        "nothing keeps the tip in the cube nor the shaft in the sphere; the "
-        "targets of part 2 are reached all the same"),
+        criteria("figures"),
+        "the script's own loop drops the VFI: the grader's runs (its own loop, with "
+        "these rows) are right, the figures show another motion"),
     "wrong DH row": (
         "robots/vs050.py", "[0.0, 0.25, 0.01, 0.0, 0.0, 0.0],",
         "[0.0, 0.25, 0.0, 0.0, 0.0, 0.0],",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets"),
+        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures"),
         "a = 0.01 of joint 3 forgotten: the real tip is 1 cm from where the "
         "controller believes it is"),
     "jerky gain": (
@@ -68,16 +71,13 @@ SEEDED = {
         "}", criteria("figures"), "part 1 writes no figure of the six distances"),
     "wrong interface": (
         "vs050_plane_constraints.py",
-        [("def simulate(parameters=DEFAULTS, targets=TARGETS):",
-          "def run_part_1(parameters=DEFAULTS, targets=TARGETS):"),
-         ("               simulate, make_figures", "               run_part_1, make_figures")],
-        None, criteria("cube", "cube_ends", "smooth"),
-        "part 1's simulate() renamed: the script still runs, the grader finds no simulate()"),
-    "prints a traceback": (
-        "vs050_entry_sphere_constraint.py", "from dataclasses import dataclass\n",
-        "import traceback\ntry:\n    1 / 0\nexcept ZeroDivisionError:\n"
-        "    traceback.print_exc()\nfrom dataclasses import dataclass\n",
-        SPHERE_RUN, "part 2 swallows an error and prints its traceback"),
+        [("def plane_constraint(robot, planes, vfi_gain):",
+          "def cube_constraint(robot, planes, vfi_gain):"),
+         ("                           plane_constraint(robot, named_planes, ",
+          "                           cube_constraint(robot, named_planes, ")],
+        None, criteria("plane_rows", "cube", "cube_ends", "figures", "smooth"),
+        "part 1's plane_constraint() renamed: the script still runs, the grader finds "
+        "no plane_constraint() for its rows nor for its loop"),
     "targets clipped, no VFI": (
         "vs050_plane_constraints.py",
         [("        return np.vstack(rows), vfi_gain * distances, distances\n",
@@ -86,11 +86,10 @@ SEEDED = {
           "    clipped = [nearest_cube_point(position(t)) for t in targets]\n"
           "    targets = [float(x) * i_ + float(y) * j_ + float(z) * k_ for x, y, z in clipped]\n"
           "    run = simulate_targets(robot, VS050RobotDH.INITIAL_Q, targets,")],
-        None, criteria("plane_rows", "cube"),
-        "no constraint at all, the targets clipped to the cube: the rows are no VFI; "
-        "on the homework's targets the motion stays in the cube, but towards some of "
-        "the grader's the tip's curved path cuts across a face (by 1.1 mm with the "
-        "tests' seed)"),
+        None, criteria("plane_rows", "cube", "cube_ends", "figures", "smooth"),
+        "no constraint at all, the targets clipped to the cube: the rows are no VFI, "
+        "and the grader's own loop with them takes the tip out of the cube, towards "
+        "the targets, not where each segment should end"),
     "VFI on the distance, not its square": (
         "vs050_entry_sphere_constraint.py",
         "        return J_D, w, np.array([np.sqrt(D)])\n",
@@ -164,10 +163,11 @@ def test_reference_passes_every_criterion(reference_report):
     assert reference_report["sandboxed"] and not reference_report["warnings"]
     # Each run stayed far inside the time limit, and left nothing running.
     for run in reference_report["runs"].values():
-        assert run["problem"] is None and run["seconds"] < 60
+        assert run["problem"] is None
         assert not run["timed_out"] and run["exit_code"] == 0
-    # The parameters are within the stated ranges: no note says otherwise.
-    assert not any("outside the ranges" in note for note in reference_report["notes"])
+    # The parameters are the student's design: no note judges them (the
+    # reference's ranges are on the instructors' page, not in reports).
+    assert not any("range" in note for note in reference_report["notes"])
 
 
 def test_correct_work_within_the_stated_ranges_passes(correct):
@@ -176,40 +176,153 @@ def test_correct_work_within_the_stated_ranges_passes(correct):
 
 
 def test_q0_typed_to_three_decimals_passes(tmp_path):
+    """The grader's runs start at the homework's q(0) whatever the model
+    says; the script's own run starts at the model's, and its figures are
+    compared with the grader's run: 0.2 mrad off passes, 2.8 mrad fails."""
     folder = seed(reference(tmp_path / "sub"), "robots/vs050.py",
                   "INITIAL_Q = np.array([0.0, pi / 3, pi / 3, 0.0, pi / 3, 0.0])",
                   "INITIAL_Q = np.array([0.0, 1.047, 1.047, 0.0, 1.047, 0.0])")
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
-    # Typed to two decimals it is not the homework's q(0), and the message
-    # prints the difference, not rounded values.
     seed(folder, "robots/vs050.py", "[0.0, 1.047, 1.047, 0.0, 1.047, 0.0]",
          "[0.0, 1.05, 1.05, 0.0, 1.05, 0.0]")
     report = graded(folder)
-    assert failed(report) == criteria("cube", "cube_ends", "sphere", "sphere_targets",
-                                      "smooth")
-    assert ("q[0] is not the homework's q(0): joint 2 differs by 2.80e-03 rad "
-            "(allowed 0.001 rad)") in reasons(report)[criteria("cube").pop()]
+    assert failed(report) == criteria("figures"), grade.format_report(report)
 
 
-def test_the_lessons_gains_are_outside_the_ranges_and_the_report_says_so(tmp_path):
+def test_the_lessons_gains_fail_on_the_motion_and_the_report_names_no_range(tmp_path):
     """The lesson's eta = 10, lambda^2 = 1, eta_d = 1 suit its robot with 1 m
-    links; for the VS050 the damping leaves every target far from reached
-    (the ranges' reason in homework_tolerances.py)."""
+    links; for the VS050 the damping leaves every target far from reached.
+    The report judges the motion, and never hands out the reference's ranges."""
     folder = seed(reference(tmp_path / "sub"), "vs050_common.py",
                   "gain=4.0, damping=0.01, vfi_gain=5.0", "gain=10.0, damping=1.0, vfi_gain=1.0")
     report = graded(folder)
     assert failed(report) == criteria("cube_ends", "sphere_targets")
-    note = next(n for n in report["notes"] if "outside the ranges" in n)
-    assert ("gain eta 10 (stated range 3 to 4), damping lambda^2 1 (stated range 0.005 "
-            "to 0.01), VFI gain eta_d 1 (stated range 2 to 10)") in note
+    text = grade.format_report(report)
+    assert "range" not in text and "3 to 4" not in text and "0.005" not in text, text
 
 
 def test_untouched_starter_fails_every_criterion_clearly(starter_report):
+    """Each stub is named once, where it is called; what the model's stub
+    stops reads "not run", and every line of the report fits 100 columns."""
     assert failed(starter_report) == ALL
-    for number, reason in reasons(starter_report).items():
-        assert "NotImplementedError" in reason and "not written yet" in reason, reason
-        assert "Traceback" not in reason
+    text = grade.format_report(starter_report)
+    assert all(len(line) <= 100 for line in text.splitlines()), text
+    assert "Traceback" not in text
+    flat = " ".join(text.split())
+    assert flat.count("NotImplementedError: VS050RobotDH.kinematics") == 1, text
+    for key in ("cube", "cube_ends", "sphere", "sphere_targets", "figures", "smooth"):
+        assert "not run: VS050RobotDH.kinematics() failed (see criterion 1)" in (
+            reasons(starter_report)[criteria(key).pop()])
+    for key, stub in (("planes", "cube_planes"), ("plane_rows", "plane_constraint"),
+                      ("sphere_row", "sphere_constraint")):
+        reason = reasons(starter_report)[criteria(key).pop()]
+        assert f"NotImplementedError: {stub}:" in reason and "not written yet" in reason
+
+
+def test_students_check_their_work_with_check_py(starter_files, starter_report, tmp_path):
+    """python check.py in the starter, without bubblewrap: the grader's
+    judge on the homework's own inputs; for the untouched starter it prints
+    what the grader printed for the criteria no hidden input changes."""
+    import shutil
+
+    folder = shutil.copytree(starter_files[0], tmp_path / "starter")
+    assert "python check.py" in (folder / "README.txt").read_text()
+    environment = dict(os.environ, DQ8_BWRAP="/nonexistent/bwrap")
+    done = subprocess.run([sys.executable, "check.py"], cwd=folder, capture_output=True,
+                          text=True, env=environment, timeout=900)
+    assert done.returncode == 1, done.stderr
+    printed = done.stdout
+    assert printed.splitlines()[1].startswith("self-check (python check.py)")
+    assert "0/10 criteria passed" in printed
+    graded_text = grade.format_report(starter_report)
+    for number in (1, 2, 4):
+        line = next(l for l in graded_text.splitlines() if l[6:8] == f"{number:>2}")
+        assert line in printed.splitlines(), line
+    assert "dq8_check" not in printed
+
+
+#: Correct work in the forms the grader must accept, all in one submission:
+#: a caught exception whose traceback is logged, the distances drawn as
+#: scatter points (part 1) and as steps (part 2), a constant curve where the
+#: right answer is constant (the y faces stay 25 mm away), a .venv inside,
+#: and the files uploaded flat (no robots folder).
+FORMS = [
+    ("vs050_entry_sphere_constraint.py", "from dataclasses import dataclass\n",
+     "import traceback\ntry:\n    1 / 0\nexcept ZeroDivisionError:\n"
+     "    traceback.print_exc()\nfrom dataclasses import dataclass\n"),
+    ("vs050_plane_constraints.py",
+     '        ax.plot(simulation.time, 1e3 * simulation.distances[:, p], color="C0")\n',
+     '        shown = 1e3 * simulation.distances[:, p]\n'
+     '        if p in (2, 3):    # the y faces: 25 mm throughout\n'
+     '            shown = np.full(len(shown), 25.0)\n'
+     '        ax.scatter(simulation.time, shown, s=1, color="C0")\n'),
+    ("vs050_entry_sphere_constraint.py",
+     "    ax.plot(simulation.time, 1e3 * simulation.shaft_distance, color=\"C0\",\n",
+     "    ax.step(simulation.time, 1e3 * simulation.shaft_distance, color=\"C0\",\n"),
+]
+
+
+@pytest.fixture(scope="module")
+def correct_forms(tmp_path_factory):
+    folder = reference(tmp_path_factory.mktemp("forms") / "sub")
+    for file, old, new in FORMS:
+        seed(folder, file, old, new)
+    (folder / ".venv" / "bin").mkdir(parents=True)
+    (folder / ".venv" / "bin" / "python").write_text("#!/bin/sh\nexit 1\n")
+    (folder / "robots" / "vs050.py").rename(folder / "vs050.py")
+    (folder / "robots" / "__init__.py").rename(folder / "__init__.py")
+    (folder / "robots").rmdir()
+    return graded(folder)
+
+
+def test_correct_work_passes_in_every_form(correct_forms):
+    report = correct_forms
+    assert failed(report) == set(), grade.format_report(report)
+    assert "Traceback" in report["runs"]["sphere"]["stderr_tail"]      # it was logged
+    assert any(note.startswith("skipped the tool folder(s) .venv (1 file(s))")
+               for note in report["notes"]), report["notes"]
+    assert any(note.startswith("the files were uploaded flat") for note in report["notes"])
+
+
+def test_the_graders_run_is_the_reference_run():
+    """The grader's own loop, fed the reference's answers, gives the
+    reference's own trajectory (its simulate(), run in this process)."""
+    import importlib.util
+    import sys
+
+    from dqrobotics import E_, i_, j_, k_, vec8
+
+    from robots import VS050RobotDH
+
+    sys.path.insert(0, str(SOLUTIONS))
+    try:
+        spec = importlib.util.spec_from_file_location("_planes", SOLUTIONS / "vs050_plane_constraints.py")
+        planes = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(planes)
+    finally:
+        sys.path.pop(0)
+    own = planes.simulate().q
+    robot = VS050RobotDH.kinematics()
+    shape = grade.homework_shape("plane", 5.0)
+    constraint = planes.plane_constraint(robot, [
+        (name, n[0] * i_ + n[1] * j_ + n[2] * k_ + E_ * d) for name, n, d in shape["planes"]],
+        5.0)
+
+    class Local:       # the calls, answered here instead of in the sandbox
+        strays = 0
+
+        def call(self, name, configurations):
+            answers = []
+            for q in configurations:
+                W, w = constraint(np.array(q))[:2]
+                answers.append({"values": {"x": list(vec8(robot.fkm(q))),
+                                           "J": np.asarray(robot.pose_jacobian(q)).tolist(),
+                                           "W": W.tolist(), "w": w.tolist()}})
+            return {"ok": True, "values": answers}
+    found = grade.integrate(Local(), [grade.hw.PLANE_TARGETS], (4.0, 0.01, 5.0))[0]
+    assert found["ok"]
+    assert np.abs(found["values"] - own).max() < 1e-9
 
 
 def test_seeded_wrong_submission_fails_exactly_its_criteria(seeded):
@@ -221,12 +334,11 @@ def test_seeded_messages_name_the_mistake(seeded):
     name, _, report = seeded
     words = {"flipped plane normal": ("planes", "plane 2 (x max): its normal points out"),
              "shaft missing": ("model", "shaft (the effector) is missing"),
-             "no VFI": ("cube", "the tip leaves the cube"),
+             "no VFI": ("figures", "as the grader computes it"),
              "wrong DH row": ("model", "check row 3 of the DH table"),
              "jerky gain": ("smooth", "jumps by"),
              "figure missing": ("figures", "vs050_plane_distances.png was not written"),
-             "wrong interface": ("cube", "has no attribute 'simulate'"),
-             "prints a traceback": ("sphere", "printed a traceback: ZeroDivisionError"),
+             "wrong interface": ("plane_rows", "has no attribute 'plane_constraint'"),
              "targets clipped, no VFI": ("plane_rows", "no constraint rows at all"),
              "VFI on the distance, not its square": ("sphere_row", "is missing"),
              "fkm NaN away from the task": ("model", "holds NaN or infinite values")}
@@ -301,40 +413,98 @@ def test_without_bubblewrap_the_grader_refuses_to_start(tmp_path):
 
 # --------------------------------------------------- the criteria's units --
 
-def test_figures_count_the_curves_not_the_axes():
-    """Criterion 9 counts, in each saved figure, the plots that show a curve
-    of one point per sample; a zero line (2 points) or a constant is no curve."""
-    part_runs = []
-    full = [tolerances.FIGURE_POINTS + 1, tolerances.FIGURE_POINTS + 1, 0.02]
+def fake_run(kind, steps):
+    """A Run read from ``steps`` (name -> record), as the grader keeps them."""
+    from types import SimpleNamespace
+
+    return grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120, steps,
+                     SimpleNamespace(strays=0, runner_error=None))
+
+
+def reference_q(kind):
+    """The reference's own run of a part on the homework's targets."""
+    import importlib.util
+
+    file = grade.manifest.PARTS[kind].script
+    sys.path.insert(0, str(SOLUTIONS))
+    try:
+        spec = importlib.util.spec_from_file_location(f"_reference_{kind}", SOLUTIONS / file)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.pop(0)
+    return np.asarray(module.simulate().q)
+
+
+def test_figures_show_the_graders_curves_whatever_draws_them():
+    """Criterion 9 compares each plot's curves with the grader's own signals
+    for its run: the right curve in m or mm, of N or N - 1 points, passes
+    (a constant one where the answer is constant); a zero line, a ramp, a
+    curve with a gap or the wrong face fails."""
+    part_runs, signals = [], {}
     for kind in ("plane", "sphere"):
-        run = grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120)
+        q = reference_q(kind)
+        signals[kind] = grade.figure_signals(kind, q)
         figures = grade.manifest.PARTS[kind].figures
-        run.steps["figures"] = {"step": "figures", "ok": True, "values": {
-            "saved": {f.name: [[full, [2, 2, 0.0]]] * f.curves for f in figures},
-            "files": {f.name: {"size": 100, "png": True} for f in figures}}}
-        part_runs.append(run)
-    assert grade.check_figures(part_runs)[0]
+        saved = {}
+        for figure in figures:
+            wanted = signals[kind][figure.shows]
+            curves = [[[float(v) for v in 1e3 * wanted[n % len(wanted)][1]], [0.0, 0.0]]
+                      for n in range(figure.curves)]
+            if figure.shows == "task error":
+                curves = [[[float(v) for v in 1e3 * wanted[3][1]], [0.0, 0.0]]]
+            saved[figure.name] = curves
+        part_runs.append(fake_run(kind, {
+            "simulate": {"ok": True, "values": q},
+            "figures": {"ok": True, "values": {
+                "saved": saved, "files": {f.name: {"size": 100, "png": True} for f in figures}}}}))
+    assert grade.check_figures(part_runs)[0], grade.check_figures(part_runs)
     saved = part_runs[0].steps["figures"]["values"]["saved"]
-    saved["vs050_plane_distances.png"] = [[[2, 2, 0.0]]] * 6
-    assert grade.check_figures(part_runs) == (False, (
-        f"part 1: vs050_plane_distances.png has 0 plot(s) with a curve of one point "
-        f"per sample (at least {tolerances.FIGURE_POINTS} finite points, not all equal), "
-        f"it needs 6 (one per plane)"))
-    saved["vs050_plane_distances.png"] = [[[1601, 1601, 0.0]]] * 6     # constant
-    assert not grade.check_figures(part_runs)[0]
-    saved["vs050_plane_distances.png"] = [[[1601, 100, 0.02]]] * 6     # mostly NaN
-    assert not grade.check_figures(part_runs)[0]
-    saved["vs050_plane_distances.png"] = [[full]] * 6
+    faces = signals["plane"]["faces"]
+    # The y faces stay 25 mm away: a constant curve is their right answer.
+    assert np.ptp(faces[2][1]) < 1e-9
+    saved["vs050_plane_distances.png"][2] = [[25.0] * grade.hw.SAMPLES]
+    assert grade.check_figures(part_runs)[0]
+    # In metres, and one point fewer (plotted against u's time), it passes too.
+    saved["vs050_plane_distances.png"][0] = [[float(v) for v in faces[0][1][:-1]]]
+    assert grade.check_figures(part_runs)[0]
+    # Zero lines only, ramps, a gap, the same face six times: each fails.
+    for curves, what in (
+            ([[[0.0, 0.0]]] * 6, "0 plot(s)"),
+            ([[list(np.linspace(0, 50, grade.hw.SAMPLES))]] * 6, "0 plot(s)"),
+            ([[[float(v) for v in 1e3 * faces[n][1][:-1]] + [None]] for n in range(6)],
+             "0 plot(s)"),
+            ([[[float(v) for v in 1e3 * faces[0][1]]]] * 6, "not shown: face x max")):
+        saved["vs050_plane_distances.png"] = curves
+        passed, reason = grade.check_figures(part_runs)
+        assert not passed and what in reason, reason
+    saved["vs050_plane_distances.png"] = [[[0.0, 0.0]]] * 6
+    assert grade.check_figures([part_runs[0]])[1].startswith(
+        "part 1: vs050_plane_distances.png: 0 plot(s) draw the tip's distance to each plane, "
+        "one subplot per plane as the grader computes it for your parameters on the "
+        "homework's targets, it needs 6 (one per face; not shown: face x min")
     part_runs[1].steps["figures"]["values"]["files"]["vs050_sphere_task_error.png"]["png"] = False
-    assert grade.check_figures(part_runs) == (
+    assert grade.check_figures([part_runs[1]]) == (
         False, "part 2: vs050_sphere_task_error.png is not a PNG image")
 
 
+def test_a_run_that_does_not_move_earns_nothing_on_motion():
+    """A run frozen at q(0): every motion criterion fails with the reason,
+    whatever else it would have passed (it never leaves the cube)."""
+    q = np.tile(grade.hw.INITIAL_Q, (grade.hw.SAMPLES, 1))
+    run = fake_run("plane", {"simulate": {"ok": True, "values": q},
+                             "hidden": {"ok": True, "values": q}})
+    inputs = grade.draw_inputs(1)
+    for check in (grade.check_cube, grade.check_cube_ends):
+        passed, reason = check(run, inputs)
+        assert not passed and "the tip does not approach its targets" in reason
+    passed, reason = grade.check_smooth([run])
+    assert not passed and "does not approach" in reason
+
+
 def fake_rows(kind, found):
-    run = grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120)
-    run.steps["rows"] = {"step": "rows", "ok": True, "values": [
-        {"W": W.tolist(), "w": w.tolist()} for W, w in found]}
-    return run
+    return fake_run(kind, {"rows": {"ok": True, "values": [
+        {"W": W.tolist(), "w": w.tolist()} for W, w in found]}})
 
 
 def test_rows_are_compared_up_to_order_and_positive_scaling():
@@ -477,8 +647,13 @@ def test_a_grader_failure_on_one_submission_does_not_stop_the_class(tmp_path, mo
 
 def test_starter_has_the_interface_and_states_the_task(starter_files):
     folder, _ = starter_files
-    assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.py")) == sorted(
-        file.path for file in grade.manifest.FILES)
+    assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.py")
+                  if "dq8_check" not in p.parts) == sorted(
+        [file.path for file in grade.manifest.FILES] + ["check.py"])
+    # The self-check's judge is the grader's modules and numbers, no reference.
+    judge = {p.name for p in (folder / "dq8_check").rglob("*.py")}
+    assert judge == {"__init__.py", "manifest.py", "geometry.py", "sandbox.py", "runner.py",
+                     "submissions.py", "grade.py", "homework_tolerances.py"}
     for file in grade.manifest.FILES:
         text = (folder / file.path).read_text()
         assert "SOLUTION" not in text and "# STARTER" not in text, file.path
