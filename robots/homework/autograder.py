@@ -40,9 +40,8 @@ from pathlib import Path
 from . import grade, manifest, sandbox
 
 HERE = Path(__file__).resolve().parent
-#: The modules of this package that grade (the starter generator is not one).
-GRADER_FILES = ("__init__.py", "manifest.py", "geometry.py", "sandbox.py", "runner.py",
-                "submissions.py", "grade.py", "autograder.py")
+#: The modules of this package the bundle carries: those that grade, and this one.
+GRADER_FILES = manifest.GRADER_MODULES + ("autograder.py",)
 #: What the bundle installs: the packages a submission may import (the
 #: grader needs no other).
 PACKAGES = manifest.PACKAGES

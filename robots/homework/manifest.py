@@ -100,3 +100,10 @@ def load_tolerances(path=TOLERANCES):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+#: The modules of robots/homework that judge a submission: the Gradescope
+#: bundle (with autograder.py) and the students' self-check (check.py) carry
+#: these, and no other (the starter generator is not one).
+GRADER_MODULES = ("__init__.py", "manifest.py", "geometry.py", "rubric.py", "sandbox.py",
+                  "runner.py", "submissions.py", "grade.py")

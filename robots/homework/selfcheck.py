@@ -16,8 +16,7 @@ HERE = Path(__file__).resolve().parent
 #: The folder of the judge's copy in the starter.
 FOLDER = "dq8_check"
 #: The grader's modules the judge needs.
-JUDGE_FILES = ("__init__.py", "manifest.py", "geometry.py", "sandbox.py", "runner.py",
-               "submissions.py", "grade.py")
+JUDGE_FILES = manifest.GRADER_MODULES
 #: What check.py says and does.
 SCRIPT = f'''"""Check your homework as the grader does: python check.py
 
@@ -41,8 +40,10 @@ if __name__ == "__main__":
 PACKAGE = '"""A copy of the DQ8 grader, for the self-check (check.py)."""\n'
 
 
-def write(folder):
-    """Write check.py and the judge's copy into the starter ``folder``."""
+def write(folder, tolerances_text):
+    """Write check.py and the judge's copy into the starter ``folder``, with
+    ``tolerances_text``, the numbers as the starter hands them out (without
+    the reference-only regions)."""
     folder = Path(folder)
     (folder / "check.py").write_text(SCRIPT)
     judge = folder / FOLDER
@@ -52,4 +53,4 @@ def write(folder):
         (judge / "robots" / "homework" / name).write_bytes((HERE / name).read_bytes())
     tolerances = judge / manifest.TOLERANCES.relative_to(manifest.ROOT)
     tolerances.parent.mkdir(parents=True, exist_ok=True)
-    tolerances.write_bytes(manifest.TOLERANCES.read_bytes())
+    tolerances.write_text(tolerances_text)

@@ -335,7 +335,7 @@ def write_submission(folder, strip=True):
         (folder / file.path).write_text(text)
     if strip:
         (folder / "README.txt").write_text(readme())
-        selfcheck.write(folder)
+        selfcheck.write(folder, (folder / "homework_tolerances.py").read_text())
     return folder
 
 

@@ -652,8 +652,7 @@ def test_starter_has_the_interface_and_states_the_task(starter_files):
         [file.path for file in grade.manifest.FILES] + ["check.py"])
     # The self-check's judge is the grader's modules and numbers, no reference.
     judge = {p.name for p in (folder / "dq8_check").rglob("*.py")}
-    assert judge == {"__init__.py", "manifest.py", "geometry.py", "sandbox.py", "runner.py",
-                     "submissions.py", "grade.py", "homework_tolerances.py"}
+    assert judge == set(grade.manifest.GRADER_MODULES) | {"homework_tolerances.py"}
     for file in grade.manifest.FILES:
         text = (folder / file.path).read_text()
         assert "SOLUTION" not in text and "# STARTER" not in text, file.path
@@ -672,8 +671,13 @@ def test_starter_has_the_interface_and_states_the_task(starter_files):
     assert "point_to_plane_distance_jacobian" not in plane and "np.clip" not in plane
     assert "line_to_point_distance_jacobian" not in sphere
     assert "set_inequality_constraint" not in (folder / "vs050_common.py").read_text()
-    # The grader's numbers ship unchanged.
-    assert (folder / "homework_tolerances.py").read_text() == grade.manifest.TOLERANCES.read_text()
+    # The grader's numbers ship without the reference-only regions, in the
+    # starter and in the self-check's judge alike.
+    handed_out = starter.strip_reference(grade.manifest.TOLERANCES.read_text())
+    assert (folder / "homework_tolerances.py").read_text() == handed_out
+    judges = list((folder / "dq8_check").rglob("homework_tolerances.py"))
+    assert len(judges) == 1 and judges[0].read_text() == handed_out
+    assert "GAIN_RANGE" not in handed_out
 
 
 def test_starter_imports_and_its_stubs_say_what_to_write(starter_files):
