@@ -30,9 +30,9 @@ VFI_GAIN_RANGE = (2.0, 10.0)
 # END REFERENCE ONLY
 
 # -------------------------------------------------- the grader's own targets --
-# The grader also runs each part's simulate(targets=...) on four targets it
-# draws itself, uniformly from these boxes, fresh at every grading: a motion
-# that was recorded rather than computed then fails.
+# The grader also runs each part's motion, in its own control loop with the
+# submission's model, parameters and constraint, towards four targets it
+# draws itself, uniformly from these boxes, fresh at every grading.
 
 #: Part 1: each of the four targets within this distance of the cube's
 #: centre p1 = 0.45 i + 0.08 k in each coordinate [m], inside the cube or not.
@@ -51,10 +51,6 @@ SPHERE_TARGET_X = (0.41, 0.49)
 SPHERE_TARGET_Z = (0.01, 0.05)
 
 # -------------------------------------------------------------- tolerances --
-
-#: How far q(0) may be from the homework's [rad], per joint: pi/3 typed as
-#: 1.047 (2.0e-4 rad off) is the homework's q(0); 1.05 is not.
-Q0_TOLERANCE = 1e-3
 
 #: How far two closed-form computations of the same quantity may differ: the
 #: VS050's pose from your model against the grader's own DH product [m, and
@@ -125,3 +121,15 @@ MAX_VELOCITY_STEP_SPHERE = 1.2
 #: Each curve a figure must show has at least this many points: one per
 #: sample of the four 4 s segments (1601 samples; a curve of u has 1600).
 FIGURE_POINTS = 1600
+
+#: A figure's curve shows one of the grader's signals (the task error, a
+#: face's distance, the shaft's distance, from the grader's own run) when it
+#: is within this fraction of the signal's largest magnitude at every sample,
+#: in metres or millimetres: your script's own run may differ that much
+#: (pi/3 typed as 1.047 for q(0) moves it far less).
+FIGURE_TOLERANCE = 0.05
+
+#: A run approaches its targets when each segment ends within the end-point
+#: tolerance of where it should, or at most this fraction as far from it as
+#: it started; a run that does not earns no criterion about its motion.
+APPROACH_FRACTION = 0.5

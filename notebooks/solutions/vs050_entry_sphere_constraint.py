@@ -15,8 +15,11 @@ gain, a centre (a pure quaternion) and a radius of its own, whose
 constraint(q) must return the row W, w of the line-to-point VFI on the
 squared distance D from the centre to the shaft's line,
 J_D qdot <= eta_d (D_safe - D) with D_safe = radius^2 (scaled by any
-positive factor); simulate() and simulate(targets=...) with four targets
-of its own (see homework_tolerances.py); and this script with --figures DIR.
+positive factor); DEFAULTS (your parameters); and this script with
+--figures DIR. The grader runs the motion itself: at every step of its own
+control loop, on the homework's targets and on four of its own, it asks your
+model for the pose and its Jacobian and your constraint for its rows, and
+it compares your figures with its own run (see homework_tolerances.py).
 
 The shaft's line. The shaft lies along the z axis of the tip frame, so in
 the base frame its Pluecker line has direction l = Ad(r, k) and moment

@@ -16,8 +16,11 @@ cube_planes() for the homework's cube; plane_constraint(robot, planes,
 vfi_gain) with a robot, six planes (name, n + E_ d) and a VFI gain of its
 own, whose constraint(q) must return the rows W, w of one point-to-plane
 VFI per plane, -J_d qdot <= eta_d d (in any order, each row scaled by any
-positive factor); simulate() and simulate(targets=...) with four targets
-of its own (see homework_tolerances.py); and this script with --figures DIR.
+positive factor); DEFAULTS (your parameters); and this script with
+--figures DIR. The grader runs the motion itself: at every step of its own
+control loop, on the homework's targets and on four of its own, it asks your
+model for the pose and its Jacobian and your constraint for its rows, and
+it compares your figures with its own run (see homework_tolerances.py).
 
 The planes. A plane is the dual quaternion pi = n + E_ d, with n its unit
 normal and d = <n, p> for any point p of the plane. The signed distance of a

@@ -685,12 +685,6 @@ def expected_ends(kind, targets):
     return np.asarray(targets, dtype=float)
 
 
-#: A run approaches its targets when each segment ends within the end-point
-#: tolerance of where it should, or at most this fraction as far from it
-#: as it started. A run that does not earns no criterion about its motion.
-APPROACH_FRACTION = 0.5
-
-
 def approach_problem(kind, q, targets):
     """Why the run ``q`` does not approach its targets, or None."""
     tips = hw.shaft(q)[1]
@@ -699,7 +693,7 @@ def approach_problem(kind, q, targets):
     for segment, (start, end, point) in enumerate(zip(starts, hw.SEGMENT_ENDS, ends)):
         before = np.linalg.norm(tips[start] - point)
         after = np.linalg.norm(tips[end] - point)
-        if after > tolerances.END_POINT_TOLERANCE and after > APPROACH_FRACTION * before:
+        if after > tolerances.END_POINT_TOLERANCE and after > tolerances.APPROACH_FRACTION * before:
             return (f"the tip does not approach its targets (segment {segment + 1} starts "
                     f"{1e3 * before:.1f} mm and ends {1e3 * after:.1f} mm from where it "
                     f"should end), so nothing about its motion is judged")
@@ -1005,12 +999,6 @@ def check_sphere_targets(sphere_run, inputs):
         hw.shaft(q)[1], targets, "the target"))
 
 
-#: A figure's curve shows one of the grader's signals when it is within this
-#: fraction of the signal's largest magnitude of it at every sample (5 %: a
-#: q(0) within Q0_TOLERANCE moves the script's own run that much), the
-#: signal in metres or in millimetres; a constant signal is matched by a
-#: constant curve.
-FIGURE_TOLERANCE = 0.05
 UNITS = (1.0, 1e3)
 
 
@@ -1039,11 +1027,12 @@ def shows(curve, signal):
     """Whether ``curve`` (y values, None for a gap) draws ``signal`` (one
     value per sample; a curve of one fewer point is compared to its start)."""
     y = np.array([np.nan if v is None else v for v in curve], dtype=float)
-    if len(y) not in (len(signal), len(signal) - 1) or not np.isfinite(y).all():
+    if (len(y) < tolerances.FIGURE_POINTS or len(y) not in (len(signal), len(signal) - 1)
+            or not np.isfinite(y).all()):
         return False
     for unit in UNITS:
         expected = unit * signal[:len(y)]
-        allowed = FIGURE_TOLERANCE * max(np.abs(expected).max(), 1e-6 * unit)
+        allowed = tolerances.FIGURE_TOLERANCE * max(np.abs(expected).max(), 1e-6 * unit)
         if np.abs(y - expected).max() <= allowed:
             return True
     return False
@@ -1068,7 +1057,7 @@ def judge_figure(figure, axes, signals):
         what += " (one per face; not shown: " + ", ".join(
             name for name, _ in wanted if name not in shown) + ")"
     return False, (f"{figure.name}: {what} (a curve of one point per sample, within "
-                   f"{FIGURE_TOLERANCE:.0%} of its largest value, in m or mm; lines, "
+                   f"{tolerances.FIGURE_TOLERANCE:.0%} of its largest value, in m or mm; lines, "
                    f"steps or scatter points)")
 
 

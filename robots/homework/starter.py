@@ -91,7 +91,8 @@ def criteria_lines(t):
         f"reached, part 2: every segment ends with the tip within "
         f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target;",
         f"the figures: each curve with one point per sample (at least "
-        f"{t.FIGURE_POINTS} points);",
+        f"{t.FIGURE_POINTS} points), showing what the grader's own run shows "
+        f"within {t.FIGURE_TOLERANCE:.0%} of its largest value, whatever the plot type;",
         f"smooth: on the homework's own targets, no joint velocity changes by more "
         f"than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (part 1) or "
         f"{t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (part 2) from one step to the next "
@@ -112,13 +113,14 @@ def readme():
     hidden = textwrap.fill(
         f"Every criterion on a motion is judged on the homework's targets and, but "
         f"for smooth, also on four targets of the grader's own, drawn afresh for "
-        f"each grading: simulate(targets=...) of each part must use what it is "
-        f"given. For part 1 they lie anywhere within {t.PLANE_TARGET_HALF_SIDE:g} m "
+        f"each grading, in the grader's own control loop with your model, "
+        f"parameters and constraints. For part 1 they lie anywhere within {t.PLANE_TARGET_HALF_SIDE:g} m "
         f"of the cube's centre in each coordinate; for part 2 the first is the "
         f"homework's first, then three in the plane y = 0 with x from "
         f"{t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m and z from "
-        f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m. Every motion must "
-        f"start at the homework's q(0), to {t.Q0_TOLERANCE:g} rad per joint.", 76)
+        f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m. A motion that does not approach its targets (each "
+        f"segment ending at most {t.APPROACH_FRACTION:g} times as far from its "
+        f"target as it started) earns no criterion about its motion.", 76)
     install = " ".join(pinned(name) for name in ("dqrobotics", "quadprog", "numpy",
                                                   "matplotlib"))
     return f"""DQ8 homework: starter files

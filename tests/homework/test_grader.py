@@ -661,7 +661,7 @@ def test_starter_has_the_interface_and_states_the_task(starter_files):
     for script in (plane, sphere):
         docstring = script.split('"""')[1]
         assert "The task." in docstring and "What you write" in docstring
-        assert "What the grader calls" in docstring and "simulate(targets=...)" in docstring
+        assert "What the grader calls" in docstring and "runs the motion itself" in docstring
         # The reference's explanation of its solution is not in the starter.
         assert "The parameters (DEFAULTS) and why" not in script
     assert "plane_constraint(robot, planes,\nvfi_gain)" in plane

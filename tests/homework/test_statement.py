@@ -33,7 +33,6 @@ def power(value):
 #: How the homework's statement (s9-01) writes each number the grader uses.
 STATED = {
     "GEOMETRY_TOLERANCE": [f"within {power(t.GEOMETRY_TOLERANCE)} m of the DH table"],
-    "Q0_TOLERANCE": [f"within {t.Q0_TOLERANCE:g} rad per joint"],
     "ROW_TOLERANCE": [f"compared to {power(t.ROW_TOLERANCE)} per entry"],
     "CONSTRAINT_TOLERANCE": [f"never\n  below $-{1e3 * t.CONSTRAINT_TOLERANCE:g}$ mm",
                              f"never pass more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond"],
@@ -41,6 +40,8 @@ STATED = {
     "MAX_VELOCITY_STEP_CUBE": [f"by more than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (cube)"],
     "MAX_VELOCITY_STEP_SPHERE": [f"or {t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (sphere)"],
     "FIGURE_POINTS": [f"at least {t.FIGURE_POINTS}"],
+    "FIGURE_TOLERANCE": [f"within {t.FIGURE_TOLERANCE:.0%} of its largest value"],
+    "APPROACH_FRACTION": [f"at most {t.APPROACH_FRACTION:g} times as far"],
     "PLANE_TARGET_HALF_SIDE": [f"within {t.PLANE_TARGET_HALF_SIDE:g} m of"],
     "SPHERE_TARGET_X": [f"$x$ from {t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m"],
     "SPHERE_TARGET_Z": [f"$z$ from {t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m"],
@@ -94,7 +95,9 @@ def test_the_statement_leaves_the_design_to_the_student():
 def test_the_starters_readme_and_docstrings_state_them_too(tmp_path):
     folder = starter.write_submission(tmp_path / "starter")
     readme = unwrapped((folder / "README.txt").read_text())
-    for phrase in (f"within {t.GEOMETRY_TOLERANCE:g} m", f"to {t.Q0_TOLERANCE:g} rad",
+    for phrase in (f"within {t.GEOMETRY_TOLERANCE:g} m",
+                   f"within {t.FIGURE_TOLERANCE:.0%} of its largest value",
+                   f"at most {t.APPROACH_FRACTION:g} times as far",
                    f"to {t.ROW_TOLERANCE:g} per entry",
                    f"below -{1e3 * t.CONSTRAINT_TOLERANCE:g} mm",
                    f"more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond",
@@ -113,7 +116,7 @@ def test_the_starters_readme_and_docstrings_state_them_too(tmp_path):
     assert f"judges {len(grade.CRITERIA)} criteria" in readme
     for part in grade.manifest.PARTS.values():
         docstring = (folder / part.script).read_text().split('"""')[1]
-        assert "simulate(targets=...)" in docstring and "homework_tolerances.py" in docstring
+        assert "runs the motion itself" in docstring and "homework_tolerances.py" in docstring
     # The 0.2 m of an older box is gone: the grader's box is stated once.
     plane = (folder / "vs050_plane_constraints.py").read_text()
     assert "0.2 m of the" not in unwrapped(plane) and "PLANE_TARGET_HALF_SIDE" in plane
