@@ -16,6 +16,14 @@
    frames the page itself got, and a bare page that only redraws a WebGL
    canvas of the same size), the time to draw one, and for each sweep the
    time a switch of the parameter takes to redraw.
+5. Loading (the budgets of a lesson usable in 3 s): each page with replays,
+   and beside it a plain page of the same build in the same run, opened in a
+   fresh context as a reader does who scrolls to the first replay as soon as
+   the page has painted: when that replay has drawn, plays, and the main
+   thread is free (no long task in the 2 s after: first replay interactive),
+   the load event, and the main thread's long tasks until then (the longest,
+   and all of them together; budgets 3 s and 200 ms). `python .ci/bench.py load [HTML]` runs this part alone, on
+   _build/html by default.
 """
 import re
 import shutil
@@ -265,7 +273,86 @@ def page_weights(html_root):
           f"(limit 4 MB)")
 
 
+# Recorded from the start of the document: long tasks (50 ms or more), the
+# first paint, and (once painted) a scroll to the first replay, then when
+# it has drawn a frame and Play has started it.
+_LOAD_INIT = """
+window.dq8Load = {tasks: [], paint: null, ready: null, scrolled: null};
+new PerformanceObserver((list) => { for (const e of list.getEntries())
+  dq8Load.tasks.push([e.startTime, e.duration]); }).observe({type: 'longtask', buffered: true});
+new PerformanceObserver((list) => {
+  for (const e of list.getEntries()) {
+    if (e.name !== 'first-contentful-paint' || dq8Load.paint !== null) continue;
+    dq8Load.paint = e.startTime;
+    const first = document.querySelector('div.dq8-replay');
+    if (!first) continue;
+    first.scrollIntoView({block: 'center'});
+    dq8Load.scrolled = performance.now();
+    const poll = () => {
+      const player = first.dq8Player;
+      if (player && player.rendered > 0) {
+        player.play();
+        if (player.playing) { dq8Load.ready = performance.now(); player.pause(); return; }
+      }
+      setTimeout(poll, 20);
+    };
+    poll();
+  }
+}).observe({type: 'paint', buffered: true});
+"""
+PLAIN_PAGE = "book/running"      # prose only: what the machine gives any page in this run
+
+
+def load_figures(html_root):
+    """The load budgets: first replay interactive, longest task, long tasks."""
+    from playwright.sync_api import sync_playwright
+    sys.path.insert(0, str(ROOT / "tests"))
+    from book_pages import CHROMIUM, CHROMIUM_ARGS, served, toc_pages
+
+    heading("loading: first replay interactive (budget 3 s), main-thread long tasks "
+            "(budget: none over 200 ms), beside a plain page")
+    pages = [name for name in toc_pages()
+             if 'class="dq8-replay"' in (Path(html_root) / f"{name}.html").read_text(errors="replace")]
+    with served(html_root) as site, sync_playwright() as p:
+        base = site + "/"
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        for name in [PLAIN_PAGE, *pages]:
+            context = browser.new_context(viewport={"width": 1280, "height": 900})
+            context.add_init_script(_LOAD_INIT)
+            page = context.new_page()
+            page.route(re.compile(r"^(?!" + re.escape(base) + ")"), lambda route: route.abort())
+            page.goto(base + name + ".html", wait_until="load", timeout=120_000)
+            has_replay = page.evaluate("document.querySelector('div.dq8-replay') !== null")
+            if has_replay:
+                page.wait_for_function("() => dq8Load.ready !== null", timeout=120_000)
+            page.wait_for_function("() => performance.getEntriesByType('navigation')[0].loadEventEnd > 0",
+                                   timeout=120_000)
+            # Interactive: drawn and playing, then 2 s with no long task (as
+            # Lighthouse's time to interactive, with a shorter quiet window).
+            interactive = page.evaluate("""async () => {
+              let t = dq8Load.ready || performance.getEntriesByType('navigation')[0].loadEventEnd;
+              while (performance.now() < t + 2000 || performance.now() < 4000) {
+                await new Promise(resolve => setTimeout(resolve, 250));
+                for (const [start, duration] of dq8Load.tasks) if (start < t + 2000) t = Math.max(t, start + duration);
+              }
+              return t;
+            }""")
+            r = page.evaluate("""() => ({...dq8Load, load: performance.getEntriesByType('navigation')[0].loadEventEnd})""")
+            tasks = [d for start, d in r["tasks"] if start < interactive]
+            load = Path("/proc/loadavg").read_text().split()[0]
+            first = f"first replay interactive at {interactive / 1000:.1f} s, " if has_replay else ""
+            print(f"{name}.html: first paint {r['paint'] / 1000:.1f} s, {first}"
+                  f"load event {r['load'] / 1000:.1f} s; long tasks until then: "
+                  f"longest {max(tasks, default=0):.0f} ms, {sum(tasks) / 1000:.1f} s in all "
+                  f"({len(tasks)}) (load average {load})")
+            context.close()
+        browser.close()
+
+
 def main():
+    if sys.argv[1:2] == ["load"]:
+        load_figures(Path(sys.argv[2]) if len(sys.argv) > 2 else ROOT / "_build" / "html")
+        return
     replay_library()
     heading("notebooks")
     for path in sorted((ROOT / "notebooks").rglob("*.ipynb")):
@@ -274,6 +361,7 @@ def main():
     folder, html_root = build_twice()
     try:
         page_weights(html_root)
+        load_figures(html_root)
     finally:
         shutil.rmtree(folder)
 

@@ -127,6 +127,7 @@ to half a step of ``plot.step``.
 import base64
 import json
 import math
+import sys
 import time
 import zlib
 from dataclasses import dataclass, field
@@ -140,7 +141,8 @@ from dqrobotics import DQ, D, P, translation, vec4
 
 VIEWER = Path(__file__).with_name("viewer")
 #: The files the player needs, in the order a page loads them.
-LIBRARY_FILES = ("three-bundle.min.js", "replay.js")
+LIBRARY_FILES = ("three-bundle.min.js", "replay-scene.js", "replay-input.js", "replay-plot.js",
+                 "replay-sweep.js", "replay.js")
 #: Cameras a replay opens with: orthographic from the top (+z, looking at the
 #: x-y plane) or the front (-y, the x-z plane), or an oblique perspective view.
 CAMERAS = ("top", "front", "oblique")
@@ -486,11 +488,71 @@ def _nice_step(length):
 def library_source():
     """three.js and the player, as one script (what a page loads once).
 
-    Run twice on one page (two outputs in JupyterLab), three.js is kept from
-    the first run.
+    The player's parts (``LIBRARY_FILES`` after the bundle) share one
+    function's scope. Run twice on one page (two outputs in JupyterLab), the
+    first run is kept.
     """
-    three, player = ((VIEWER / name).read_text(encoding="utf-8") for name in LIBRARY_FILES)
-    return f"if (!window.DQ8_THREE) {{\n{three}\n}}\n{player}"
+    three, *parts = ((VIEWER / name).read_text(encoding="utf-8") for name in LIBRARY_FILES)
+    body = "\n".join(parts)
+    return (f"if (!window.DQ8_THREE) {{\n{three}\n}}\n"
+            f"(function () {{\n\"use strict\";\nif (window.DQ8Replay) return;\n"
+            f"const T = window.DQ8_THREE;\n{body}\n}})();\n")
+
+
+@lru_cache(maxsize=1)
+def packed_library():
+    """The library deflated and in base64 (a third of its size), as a cell
+    output carries it: the browser inflates it (DecompressionStream) and runs it."""
+    return base64.b64encode(zlib.compress(library_source().encode("utf-8"), 9)).decode("ascii")
+
+
+def _library_script():
+    return (f'<script class="{LIBRARY_MARKER}">(function () {{\n'
+            f'if (window.DQ8Replay || window.DQ8ReplayLoading || typeof DecompressionStream === "undefined") return;\n'
+            f'window.DQ8ReplayLoading = true;\n'
+            f'const bytes = Uint8Array.from(atob("{packed_library()}"), (c) => c.charCodeAt(0));\n'
+            f'new Response(new Blob([bytes]).stream().pipeThrough(new DecompressionStream("deflate")))'
+            f'.text().then((source) => (0, eval)(source));\n'
+            f'}})();</script>\n')
+
+
+# A notebook carries the player once: in the first replay a kernel shows, and
+# again when that cell runs again (its output replaced). Other replays wait
+# for it (window.DQ8ReplayWaiting) and, if it never comes (that output
+# cleared), say what to do. Colab shows each output in a page of its own, so
+# there every replay carries it.
+_carrier = None          # (cell id, execution count) of the replay that carried it
+
+
+def _notebook_cell():
+    """(cell id or None, execution count) of the running cell; None outside IPython."""
+    try:
+        from IPython import get_ipython
+    except ImportError:
+        return None
+    shell = get_ipython()
+    if shell is None:
+        return None
+    kernel = getattr(shell, "kernel", None)
+    parent = {}
+    if kernel is not None and hasattr(kernel, "get_parent"):
+        parent = kernel.get_parent() or {}
+    elif hasattr(shell, "parent_header"):
+        parent = shell.parent_header or {}
+    cell = (parent.get("metadata") or {}).get("cellId")
+    return (cell, shell.execution_count)
+
+
+def _carries_library():
+    global _carrier
+    current = _notebook_cell()
+    if current is None or "google.colab" in sys.modules:
+        return True
+    carries = (_carrier is None
+               or (current[0] is not None and current[0] == _carrier[0] and current[1] != _carrier[1]))
+    if carries:
+        _carrier = current
+    return carries
 
 
 # ------------------------------------------------------- one run's poses --
@@ -722,16 +784,19 @@ def _spoken(name):
     return name.replace("_", "")
 
 
-def write_html(data):
-    """The HTML output of a replay: the player (inline), its description,
-    its keys, its data, and the call that starts it."""
+def write_html(data, library=True):
+    """The HTML output of a replay: the player (inline, packed; without it
+    when ``library`` is false: another output of the page carries it), its
+    description, its keys, its data, and the call that starts it."""
     frames, interval_ms = data["frames"], data["interval_ms"]
     duration = (frames - 1) * interval_ms / 1000
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
     runs = len(data["runs"])
     keys = ("With the view focused: arrow keys turn it, Shift and the arrow keys pan, "
             "+ and &minus; zoom, 0 resets it, Space plays or pauses, comma and period step. "
-            "With the mouse: drag to turn, right-drag to pan, scroll to zoom.")
+            "With the mouse: drag to turn, right-drag to pan, Ctrl+scroll (or click the view, then "
+            "scroll) to zoom; scrolling alone scrolls the page. On a touch screen: two fingers "
+            "turn and zoom the view, one scrolls the page.")
     shown = ""
     if data["parameter"] is not None:
         parameter = data["parameter"]
@@ -742,13 +807,24 @@ def write_html(data):
     return (
         f'<div class="dq8-replay" data-frames="{frames}" data-interval-ms="{interval_ms:g}" '
         f'data-duration-s="{duration:g}" data-camera="{data["camera"]}" data-runs="{runs}">\n'
-        f'<script class="{LIBRARY_MARKER}">\n{library_source()}\n</script>\n'
+        f'{_library_script() if library else ""}'
         f'<p class="dq8-replay-description" id="{_description_id(data)}">{_escape(data["alt"])} '
         f'{frames} frames, {interval_ms:g} ms apart, played in real time.{shown}</p>\n'
         f'<p class="dq8-replay-keys">{keys}</p>\n'
         f'<script type="application/json" class="dq8-replay-data">{payload}</script>\n'
-        f'<script>DQ8Replay.mount(document.currentScript.parentElement);</script>\n'
+        f'<p class="dq8-replay-waiting" hidden>This replay\'s player comes with the first replay '
+        f'of this notebook, whose output is not on the page. Run that cell again (or the whole '
+        f'notebook) to draw this one.</p>\n'
+        f'<script>{MOUNT}</script>\n'
         f'</div>')
+
+
+# Starts the replay whose last element it is, now or once the player has come.
+MOUNT = ("(function (root) { if (window.DQ8Replay) { DQ8Replay.mount(root); return; } "
+         "(window.DQ8ReplayWaiting = window.DQ8ReplayWaiting || []).push(root); "
+         "setTimeout(() => { const waiting = root.querySelector('.dq8-replay-waiting'); "
+         "if (waiting && !root.dq8Started) waiting.hidden = false; }, 5000); "
+         "})(document.currentScript.parentElement);")
 
 
 def _run_sentence(data, index):
@@ -808,7 +884,8 @@ class RobotReplay:
         return _pixel_m(self.data["view"])
 
     def _repr_html_(self):
-        return self.html
+        # In a notebook, the first replay carries the player (_carries_library).
+        return self.html if _carries_library() else write_html(self.data, library=False)
 
     def __repr__(self):
         runs = "" if self.parameter is None else \

@@ -166,8 +166,16 @@ class Tab:
                     "() => window.MathJax && MathJax.startup && MathJax.startup.promise",
                     timeout=20_000)
                 self.page.evaluate("() => MathJax.startup.promise.then(() => true)")
+                # MathJax typesets lazily, near the view (book/_ext/offline_mathjax.py):
+                # the tests read all of the page's math, so all of it is typeset.
+                self.page.evaluate("() => MathJax.startup.document.lazyTypesetAll"
+                                   " ? MathJax.startup.document.lazyTypesetAll().then(() => true) : true")
             except Exception as error:  # noqa: BLE001
                 problems.append(f"MathJax did not start: {error}")
+        # A replay starts when it comes near the view (robots/viewer/replay.js);
+        # the tests use every replay of the page, so all are started.
+        self.page.evaluate("() => window.DQ8Replay && window.DQ8Replay.start && "
+                           "document.querySelectorAll('div.dq8-replay').forEach(d => DQ8Replay.start(d))")
         try:
             self.page.wait_for_function(
                 "() => [...document.querySelectorAll('div.dq8-replay')].every("

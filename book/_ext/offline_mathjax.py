@@ -9,7 +9,13 @@ components to load, and copies exactly those files into _static/mathjax.
 The combined tex-chtml.js (1.2 MB) would also bring the contextual menu and
 the TeX packages the course never uses; the composition below is about half
 of that. Undefined macros are left as MathJax errors (no "noundefined"), so
-the browser tests catch them.
+the browser tests catch them (they typeset the whole page first:
+``MathJax.startup.document.lazyTypesetAll()``, tests/book_pages.py).
+
+The math is typeset lazily (MathJax's ``ui/lazy``): only what comes near the
+view, as the reader scrolls, and the whole page before printing. Typesetting
+all of the lesson's math at once was one task of about 5 s on the course's
+machine, with nothing else answering (book/performance.md).
 """
 import importlib.util
 import shutil
@@ -22,6 +28,7 @@ COMPONENTS = [
     "[tex]/boldsymbol",
     "output/chtml",
     "a11y/assistive-mml",   # MathML for screen readers, 6 kB
+    "ui/lazy",              # typesets only the math near the view (11 kB)
 ]
 TEX_PACKAGES = ["base", "ams", "boldsymbol"]
 # Files behind them, relative to MathJax's folder: startup.js (which holds

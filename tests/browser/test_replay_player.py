@@ -667,6 +667,177 @@ def test_a_browser_without_decompression_says_so_and_keeps_the_description(brows
         context.close()
 
 
+# ------------------------------------------------- the page's scroll, touch --
+
+LESSON = "notebooks/dq8_optimization_based_robot_control"
+# The view's camera and the page's scroll, read together.
+_VIEW_JS = """
+(div) => ({camera: div.dq8Player.camera.position.toArray().map(x => +x.toFixed(6)),
+           zoom: div.dq8Player.camera.zoom, scroll: document.scrollingElement.scrollTop,
+           hint: div.querySelector('.dq8-replay-hint').classList.contains('dq8-shown')})
+"""
+
+
+def _view(page, div):
+    return page.evaluate(_VIEW_JS, div.element_handle())
+
+
+def _centre(page, div):
+    div.locator("canvas.dq8-replay-canvas").evaluate("c => c.scrollIntoView({block: 'center'})")
+    div.locator("button.dq8-replay-reset").click()
+    box = div.locator("canvas.dq8-replay-canvas").bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+
+def _changed(page, div, home):
+    """The view once its camera differs from ``home`` (or as it is after a guard time)."""
+    try:
+        page.wait_for_function(
+            "([d, camera, zoom]) => d.dq8Player.camera.zoom !== zoom || d.dq8Player.camera.position"
+            ".toArray().map(x => +x.toFixed(6)).some((x, i) => x !== camera[i])",
+            arg=[div.element_handle(), home["camera"], home["zoom"]], timeout=10_000)   # a guard
+    except Exception:  # noqa: BLE001 - the assertion after it says what happened
+        pass
+    return _view(page, div)
+
+
+def _scrolled(page, before):
+    try:
+        page.wait_for_function(f"() => document.scrollingElement.scrollTop !== {before}",
+                               timeout=10_000)   # a guard against a hang, not a timing
+    except Exception:  # noqa: BLE001 - the assertion below says what happened
+        pass
+    return page.evaluate("() => document.scrollingElement.scrollTop")
+
+
+def test_the_wheel_scrolls_the_page_and_zooms_the_view_only_with_ctrl_or_after_a_click(tabs):
+    tab = tabs(LESSON)
+    page, div = tab.page, _replays(tab).first
+    # The wheel alone: the page scrolls, the view stays, and the hint says how to zoom.
+    x, y = _centre(page, div)
+    page.mouse.move(x, y)
+    home = _view(page, div)
+    page.mouse.wheel(0, 240)
+    after = _scrolled(page, home["scroll"])
+    shown = _view(page, div)
+    assert after > home["scroll"], f"the wheel over a replay did not scroll the page ({after})"
+    assert (shown["camera"], shown["zoom"]) == (home["camera"], home["zoom"]), \
+        "the wheel alone moved the view"
+    assert shown["hint"], "no hint says how to zoom"
+    hint = div.locator(".dq8-replay-hint").text_content()
+    assert "scroll to zoom" in hint and ("Ctrl" in hint or "⌘" in hint), hint
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOTS / "replay-wheel-scrolls-the-page.png"))
+    # Ctrl and the wheel: the view zooms and the page stays.
+    x, y = _centre(page, div)
+    page.mouse.move(x, y)
+    home = _view(page, div)
+    page.keyboard.down("Control")
+    page.mouse.wheel(0, -240)
+    page.keyboard.up("Control")
+    zoomed = _changed(page, div, home)
+    assert (zoomed["camera"], zoomed["zoom"]) != (home["camera"], home["zoom"]), "Ctrl+wheel did not zoom"
+    assert zoomed["scroll"] == home["scroll"], "Ctrl+wheel scrolled the page"
+    page.screenshot(path=str(SCREENSHOTS / "replay-ctrl-wheel-zooms.png"))
+    # After a click into the view the wheel zooms; after a click outside it scrolls again.
+    x, y = _centre(page, div)
+    page.mouse.click(x, y)
+    home = _view(page, div)
+    page.mouse.wheel(0, -240)
+    clicked = _changed(page, div, home)
+    assert clicked["zoom"] != home["zoom"] or clicked["camera"] != home["camera"], \
+        "after a click into the view the wheel did not zoom"
+    assert clicked["scroll"] == home["scroll"], "after a click into the view the wheel scrolled the page"
+    description = div.locator(".dq8-replay-description").bounding_box()
+    page.mouse.click(description["x"] + 5, description["y"] + 5)
+    page.mouse.move(x, y)
+    page.mouse.wheel(0, 240)
+    assert _scrolled(page, clicked["scroll"]) > clicked["scroll"], \
+        "after a click outside the view the wheel did not scroll the page again"
+
+
+@pytest.fixture(scope="module")
+def touch_page(browser, site):
+    """The lesson on a phone with a touch screen, as loaded: nothing started by the test."""
+    from book_pages import PHONE
+
+    context = browser.new_context(viewport=PHONE, has_touch=True, is_mobile=True,
+                                  device_scale_factor=1, service_workers="block")
+    context.route("**/*", lambda route: route.continue_() if route.request.url.startswith(site)
+                  else route.abort())
+    page = context.new_page()
+    page.goto(f"{site}/{LESSON}.html", wait_until="domcontentloaded", timeout=120_000)
+    page.wait_for_function("() => window.DQ8Replay && document.querySelectorAll('div.dq8-replay').length",
+                           timeout=120_000)
+    yield page
+    context.close()
+
+
+_STARTED_JS = """() => [...document.querySelectorAll('div.dq8-replay')].map(d => ({
+  started: !!d.dq8Player || !!d.querySelector('canvas'),
+  top: d.getBoundingClientRect().top, bottom: d.getBoundingClientRect().bottom}))"""
+
+
+def test_a_replay_starts_only_when_it_comes_near_the_view(touch_page):
+    page = touch_page
+    height = page.viewport_size["height"]
+    # The replay near the top has started: the others had their chance too.
+    page.wait_for_function("() => DQ8Replay.players.length > 0", timeout=60_000)
+    replays = page.evaluate(_STARTED_JS)
+    far = [k for k, r in enumerate(replays) if r["top"] > 3 * height or r["bottom"] < -2 * height]
+    assert far, f"no replay far from the view to check: {replays}"
+    early = [k + 1 for k in far if replays[k]["started"]]
+    assert not early, f"replays {early}, far from the view, started at load"
+    last = page.locator("div.dq8-replay").nth(far[-1])
+    last.evaluate("d => d.scrollIntoView({block: 'center'})")
+    page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0", arg=last.element_handle(),
+                           timeout=60_000)
+    assert "dq8-live" in (last.get_attribute("class") or ""), "a drawn replay is not marked dq8-live"
+    others = page.evaluate(_STARTED_JS)
+    assert not others[far[0]]["started"] or far[0] == far[-1], \
+        "scrolling to one replay started another far from the view"
+
+
+def _touch(cdp, kind, points):
+    cdp.send("Input.dispatchTouchEvent", {"type": kind,
+                                          "touchPoints": [{"x": x, "y": y, "id": i} for i, (x, y) in points]})
+
+
+def test_one_finger_scrolls_the_page_and_two_fingers_turn_and_zoom_the_view(touch_page):
+    page = touch_page
+    div = page.locator("div.dq8-replay").first
+    div.evaluate("d => d.scrollIntoView({block: 'center'})")
+    page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0", arg=div.element_handle(),
+                           timeout=60_000)
+    cdp = page.context.new_cdp_session(page)
+    box = div.locator("canvas.dq8-replay-canvas").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    # One finger up over the view: the page scrolls, the view stays.
+    home = _view(page, div)
+    _touch(cdp, "touchStart", [(0, (x, y + 60))])
+    for k in range(1, 11):
+        _touch(cdp, "touchMove", [(0, (x, y + 60 - 12 * k))])
+    _touch(cdp, "touchEnd", [])
+    after = _scrolled(page, home["scroll"])
+    moved = _view(page, div)
+    assert after > home["scroll"], "one finger over a replay did not scroll the page"
+    assert (moved["camera"], moved["zoom"]) == (home["camera"], home["zoom"]), \
+        "one finger over a replay moved the view"
+    # Two fingers, moving sideways and apart: the view turns and zooms, the page stays.
+    box = div.locator("canvas.dq8-replay-canvas").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    home = _view(page, div)
+    _touch(cdp, "touchStart", [(0, (x - 40, y)), (1, (x + 40, y))])
+    for k in range(1, 11):
+        _touch(cdp, "touchMove", [(0, (x - 40 + 3 * k, y)), (1, (x + 40 + 9 * k, y))])
+    _touch(cdp, "touchEnd", [])
+    turned = _changed(page, div, home)
+    assert turned["camera"] != home["camera"], "two fingers did not turn the view"
+    assert turned["zoom"] != home["zoom"] or not div.evaluate("d => d.dq8Player.camera.isOrthographicCamera"), \
+        "two fingers moving apart did not zoom the view"
+    assert turned["scroll"] == home["scroll"], "two fingers over a replay scrolled the page"
+
+
 # --------------------------------------------------------------- JupyterLab --
 
 LAB_NOTEBOOK = [
@@ -795,6 +966,51 @@ def _play_in_jupyterlab(browser, base, token):
         assert not external, f"JupyterLab with replays asked the network for {external}"
         errors = [e for e in errors if not harmless(e, HARMLESS_LAB_CONSOLE_ERRORS)]
         assert not errors, f"console errors in JupyterLab: {errors}"
+        _only_the_players_keys(page, sweep)
+
+
+# JupyterLab's commands, recorded and not run: what a key reached.
+_PROBE_COMMANDS_JS = """() => {
+  const commands = window.jupyterapp.commands;
+  window.dq8Commands = [];
+  commands.execute = (id, args) => { window.dq8Commands.push(id); return Promise.resolve(); };
+}"""
+# What the page's keys run in JupyterLab (its default shortcuts).
+LAB_KEYS = {"Control+s": "docmanager:save", "Escape": None,
+            "Shift+Enter": "notebook:run-cell-and-select-next"}
+
+
+def _only_the_players_keys(page, sweep):
+    """Every replay control keeps its own keys and lets JupyterLab's through."""
+    assert not page.locator(".dq8-replay [data-lm-suppress-shortcuts]").count(), \
+        "a replay still blocks every JupyterLab shortcut (data-lm-suppress-shortcuts)"
+    page.evaluate(_PROBE_COMMANDS_JS)
+    controls = {"the view": ("canvas.dq8-replay-canvas", ["ArrowDown", "ArrowRight", " ", "+"]),
+                "Play": ("button.dq8-replay-play", [" "]),
+                "the time slider": ("input.dq8-replay-slider", ["ArrowRight", "ArrowDown", "Home"]),
+                "the run slider": ("input.dq8-replay-run-slider", ["ArrowLeft", "End"])}
+    problems = []
+    for name, (selector, own) in controls.items():
+        control = sweep.locator(selector)
+        for key, command in LAB_KEYS.items():
+            page.evaluate("() => { window.dq8Commands.length = 0; }")
+            control.focus()
+            for mine in own:           # the player's keys: they run no command of JupyterLab's
+                page.keyboard.press(mine)
+            # (Lumino runs a shortcut's command within the key's event, so a
+            # command the keys above ran would be recorded by now.)
+            ran = page.evaluate("() => [...window.dq8Commands]")
+            if ran:
+                problems.append(f"{own} on {name} ran JupyterLab commands: {ran}")
+            page.keyboard.press(key)
+            try:
+                page.wait_for_function("() => window.dq8Commands.length > 0", timeout=10_000)  # a guard
+            except Exception:  # noqa: BLE001 - reported below
+                pass
+            ran = page.evaluate("() => [...window.dq8Commands]")
+            if not ran or (command and command not in ran):
+                problems.append(f"{key} on {name} did not reach JupyterLab ({command or 'a command'}); ran {ran}")
+    assert not problems, "\n".join(problems)
     finally:
         if context is not None:
             context.close()

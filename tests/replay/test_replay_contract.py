@@ -19,10 +19,11 @@ from dqrobotics import E_, i_, j_, k_
 
 import robots.replay as replay_module
 from robots import SevenDofPlanarRobotDH
-from robots.replay import (SCENE_TYPES, VIEWER, Box, Plane, Plot, Segment, Sphere, Target,
+from robots.replay import (LIBRARY_FILES, SCENE_TYPES, VIEWER, Box, Plane, Plot, Segment, Sphere, Target,
                            replay_robot, replay_sweep)
 
-PLAYER = (VIEWER / "replay.js").read_text()
+# The player, all its parts (robots/viewer/replay*.js).
+PLAYER = "\n".join((VIEWER / name).read_text() for name in LIBRARY_FILES[1:])
 ENTRY = (VIEWER / "three-entry.js").read_text()
 BUNDLE = (VIEWER / "three-bundle.min.js").read_text()
 
@@ -95,8 +96,8 @@ def test_a_single_run_has_the_same_fields_with_no_parameter_and_no_plot():
 def test_scene_kinds_match_the_table_the_types_and_the_players_builders():
     kinds = {scene_type.kind for scene_type in SCENE_TYPES}
     assert kinds == set(SCENE_FIELDS)
-    builders = re.search(r"const BUILDERS = \{(.*?)\n  \};", PLAYER, re.S)[1]
-    assert set(re.findall(r"^    (\w+)\(player, item\) \{", builders, re.M)) == kinds
+    builders = re.search(r"const BUILDERS = \{(.*?)\n\};", PLAYER, re.S)[1]
+    assert set(re.findall(r"^  (\w+)\(scene, item\) \{", builders, re.M)) == kinds
     examples = [Target(7 * j_), Plane(-j_ - 2 * E_, normal_length=0.5), Box(i_, 0.5),
                 Sphere(k_, 0.25), Segment((0, 0, 0), (1, 0, 0))]
     assert {type(item) for item in examples} == set(SCENE_TYPES)

@@ -2,9 +2,9 @@
 clear errors. The data is decoded here as the table in robots/replay.py's
 docstring says (16-bit codes, offset + step * code), not with the helper's code."""
 import base64
-import zlib
 import json
 import re
+import zlib
 
 import numpy as np
 import pytest
@@ -12,7 +12,7 @@ from dqrobotics import E_, i_, j_, k_, translation, vec4
 
 from robots import SevenDofPlanarRobotDH, VS050RobotDH
 from robots.replay import (MAX_DATA_BYTES, Box, Plane, Segment, Sphere, Target, frame_poses,
-                           library_source, replay_robot, rotation_matrix)
+                           library_source, packed_library, replay_robot, rotation_matrix)
 
 TAU = 0.01
 
@@ -146,10 +146,13 @@ def test_the_html_carries_the_player_and_only_its_data_is_counted():
     robot = SevenDofPlanarRobotDH.kinematics()
     times, q = trajectory(robot)
     replay = replay_robot(robot, times, q, scene=[Target(7 * j_)])
-    assert library_source() in replay.html   # plays in JupyterLab with no network
+    # Plays in JupyterLab with no network: the player packed (deflated, base64).
+    assert packed_library() in replay.html
+    assert zlib.decompress(base64.b64decode(packed_library())).decode() == library_source()
     assert "window.DQ8_THREE" in library_source() and "DQ8Replay" in library_source()
     assert not re.search(r"(src|href)=[\"'](https?:)?//", replay.html)
-    assert replay.embedded_bytes > len(library_source()) + replay.data_bytes
+    assert replay.embedded_bytes > len(packed_library()) + replay.data_bytes
+    assert len(packed_library()) < 0.4 * len(library_source())
     # 101 frames of 9 poses of 7 16-bit codes and a 401-sample path of 3 would
     # take 20 kB in base64; deflated, a smooth motion takes far less.
     codes_bytes = 4 / 3 * 2 * (101 * 9 * 7 + 401 * 3)
