@@ -862,8 +862,8 @@ HARMLESS_LAB_CONSOLE_ERRORS = {
 
 
 def test_replays_play_in_jupyterlab_with_no_network(browser, tmp_path):
-    """Three replay outputs in one notebook (each carries the player inline)
-    play in JupyterLab, offline, and follow its dark theme; with the kernel
+    """Three replay outputs in one notebook (the first carries the player,
+    the others use it) play in JupyterLab, offline, and follow its dark theme; with the kernel
     shut down, the sweep's slider still switches the run, the plot follows
     it, and its cursor follows Play."""
     import nbformat
@@ -904,6 +904,12 @@ def _play_in_jupyterlab(browser, base, token):
             " && w.sessionContext.session.kernel; return k && k.status === 'idle'; }",
             timeout=120_000)
         page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        page.wait_for_function(f"() => document.querySelectorAll('div.dq8-replay').length === {LAB_REPLAYS}"
+                               " && window.DQ8Replay", timeout=120_000)
+        library = page.evaluate("() => document.querySelectorAll('script.dq8-replay-library').length")
+        assert library == 1, f"{library} of the {LAB_REPLAYS} replay outputs carry the player, not 1"
+        # A replay starts near the view; these are all used below.
+        page.evaluate("() => document.querySelectorAll('div.dq8-replay').forEach(d => DQ8Replay.start(d))")
         page.wait_for_function(
             f"() => document.querySelectorAll('div.dq8-replay').length === {LAB_REPLAYS} && "
             "[...document.querySelectorAll('div.dq8-replay')].every(d => d.dq8Player && d.dq8Player.rendered > 0)",
@@ -968,6 +974,10 @@ def _play_in_jupyterlab(browser, base, token):
         assert not errors, f"console errors in JupyterLab: {errors}"
         _only_the_players_keys(page, sweep)
 
+    finally:
+        if context is not None:
+            context.close()
+
 
 # JupyterLab's commands, recorded and not run: what a key reached.
 _PROBE_COMMANDS_JS = """() => {
@@ -1011,6 +1021,4 @@ def _only_the_players_keys(page, sweep):
             if not ran or (command and command not in ran):
                 problems.append(f"{key} on {name} did not reach JupyterLab ({command or 'a command'}); ran {ran}")
     assert not problems, "\n".join(problems)
-    finally:
-        if context is not None:
-            context.close()
+
