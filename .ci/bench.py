@@ -284,16 +284,18 @@ new PerformanceObserver((list) => {
   for (const e of list.getEntries()) {
     if (e.name !== 'first-contentful-paint' || dq8Load.paint !== null) continue;
     dq8Load.paint = e.startTime;
-    const first = document.querySelector('div.dq8-replay');
-    if (!first) continue;
-    first.scrollIntoView({block: 'center'});
-    dq8Load.scrolled = performance.now();
     const poll = () => {
-      const player = first.dq8Player;
+      const first = document.querySelector('div.dq8-replay');
+      if (first && dq8Load.scrolled === null) {      // parsed: the reader scrolls to it
+        first.scrollIntoView({block: 'center'});
+        dq8Load.scrolled = performance.now();
+      }
+      const player = first && first.dq8Player;
       if (player && player.rendered > 0) {
         player.play();
         if (player.playing) { dq8Load.ready = performance.now(); player.pause(); return; }
       }
+      if (document.readyState !== 'loading' && !first) return;   // a page without replays
       setTimeout(poll, 20);
     };
     poll();

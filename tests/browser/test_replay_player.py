@@ -710,9 +710,36 @@ def _scrolled(page, before):
     return page.evaluate("() => document.scrollingElement.scrollTop")
 
 
-def test_the_wheel_scrolls_the_page_and_zooms_the_view_only_with_ctrl_or_after_a_click(tabs):
-    tab = tabs(LESSON)
-    page, div = tab.page, _replays(tab).first
+def _lesson_as_loaded(browser, site, **options):
+    """The lesson in a context of its own, from its first parse: nothing
+    started by the test (the ``tabs`` fixture starts every replay)."""
+    context = browser.new_context(service_workers="block", **options)
+    context.route("**/*", lambda route: route.continue_() if route.request.url.startswith(site)
+                  else route.abort())
+    page = context.new_page()
+    page.goto(f"{site}/{LESSON}.html", wait_until="domcontentloaded", timeout=120_000)
+    page.wait_for_function("() => window.DQ8Replay && document.querySelectorAll('div.dq8-replay').length",
+                           timeout=120_000)
+    return context, page
+
+
+def _started(page, div):
+    div.evaluate("d => d.scrollIntoView({block: 'center'})")
+    page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0", arg=div.element_handle(),
+                           timeout=120_000)     # a guard against a hang: a loaded machine is slow
+
+
+@pytest.fixture(scope="module")
+def laptop_page(browser, site):
+    context, page = _lesson_as_loaded(browser, site, viewport=LAPTOP)
+    yield page
+    context.close()
+
+
+def test_the_wheel_scrolls_the_page_and_zooms_the_view_only_with_ctrl_or_after_a_click(laptop_page):
+    page = laptop_page
+    div = page.locator("div.dq8-replay").first
+    _started(page, div)
     # The wheel alone: the page scrolls, the view stays, and the hint says how to zoom.
     x, y = _centre(page, div)
     page.mouse.move(x, y)
@@ -758,40 +785,34 @@ def test_the_wheel_scrolls_the_page_and_zooms_the_view_only_with_ctrl_or_after_a
 
 @pytest.fixture(scope="module")
 def touch_page(browser, site):
-    """The lesson on a phone with a touch screen, as loaded: nothing started by the test."""
+    """The lesson on a phone with a touch screen, as loaded."""
     from book_pages import PHONE
 
-    context = browser.new_context(viewport=PHONE, has_touch=True, is_mobile=True,
-                                  device_scale_factor=1, service_workers="block")
-    context.route("**/*", lambda route: route.continue_() if route.request.url.startswith(site)
-                  else route.abort())
-    page = context.new_page()
-    page.goto(f"{site}/{LESSON}.html", wait_until="domcontentloaded", timeout=120_000)
-    page.wait_for_function("() => window.DQ8Replay && document.querySelectorAll('div.dq8-replay').length",
-                           timeout=120_000)
+    context, page = _lesson_as_loaded(browser, site, viewport=PHONE, has_touch=True, is_mobile=True,
+                                      device_scale_factor=1)
     yield page
     context.close()
 
 
 _STARTED_JS = """() => [...document.querySelectorAll('div.dq8-replay')].map(d => ({
-  started: !!d.dq8Player || !!d.querySelector('canvas'),
+  started: !!d.dq8Starting || !!d.dq8Player || !!d.querySelector('canvas'),
   top: d.getBoundingClientRect().top, bottom: d.getBoundingClientRect().bottom}))"""
 
 
 def test_a_replay_starts_only_when_it_comes_near_the_view(touch_page):
     page = touch_page
     height = page.viewport_size["height"]
-    # The replay near the top has started: the others had their chance too.
-    page.wait_for_function("() => DQ8Replay.players.length > 0", timeout=60_000)
+    # Every replay has been handed to the player (DQ8Replay.mount), and the
+    # page has done its loading work: a replay that starts at load has begun.
+    page.wait_for_function("() => [...document.querySelectorAll('div.dq8-replay')].every(d => d.dq8Started)"
+                           " && document.readyState === 'complete'", timeout=120_000)
     replays = page.evaluate(_STARTED_JS)
     far = [k for k, r in enumerate(replays) if r["top"] > 3 * height or r["bottom"] < -2 * height]
     assert far, f"no replay far from the view to check: {replays}"
     early = [k + 1 for k in far if replays[k]["started"]]
     assert not early, f"replays {early}, far from the view, started at load"
     last = page.locator("div.dq8-replay").nth(far[-1])
-    last.evaluate("d => d.scrollIntoView({block: 'center'})")
-    page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0", arg=last.element_handle(),
-                           timeout=60_000)
+    _started(page, last)
     assert "dq8-live" in (last.get_attribute("class") or ""), "a drawn replay is not marked dq8-live"
     others = page.evaluate(_STARTED_JS)
     assert not others[far[0]]["started"] or far[0] == far[-1], \
@@ -806,9 +827,7 @@ def _touch(cdp, kind, points):
 def test_one_finger_scrolls_the_page_and_two_fingers_turn_and_zoom_the_view(touch_page):
     page = touch_page
     div = page.locator("div.dq8-replay").first
-    div.evaluate("d => d.scrollIntoView({block: 'center'})")
-    page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0", arg=div.element_handle(),
-                           timeout=60_000)
+    _started(page, div)
     cdp = page.context.new_cdp_session(page)
     box = div.locator("canvas.dq8-replay-canvas").bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -1022,3 +1041,87 @@ def _only_the_players_keys(page, sweep):
                 problems.append(f"{key} on {name} did not reach JupyterLab ({command or 'a command'}); ran {ran}")
     assert not problems, "\n".join(problems)
 
+
+
+# ------------------------------------------------- the saved lesson, reopened --
+
+SAVED_LESSON_BYTES = 1_000_000      # issue 26: the lesson saved after Run All, at most 1 MB
+LESSON_NOTEBOOK = HTML.parents[1] / "notebooks" / "dq8_optimization_based_robot_control.ipynb"
+
+
+@pytest.fixture(scope="module")
+def saved_lesson(tmp_path_factory):
+    """The lesson after Run All in a fresh kernel, saved with every output (as
+    JupyterLab saves it) and trusted, as a notebook its user saved is."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    folder = tmp_path_factory.mktemp("saved-lesson")
+    nb = nbformat.read(LESSON_NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=600, kernel_name="python3",      # a guard against a hang
+                   resources={"metadata": {"path": str(LESSON_NOTEBOOK.parent)}}).execute()
+    path = folder / "lesson.ipynb"
+    nbformat.write(nb, path)
+    jupyter = Path(sys.executable).parent / "jupyter"
+    subprocess.run([str(jupyter), "trust", str(path)], check=True, capture_output=True)
+    subprocess.run([str(jupyter), "nbconvert", "--to", "html", str(path)], check=True,
+                   capture_output=True)
+    return path
+
+
+def test_the_saved_lesson_carries_the_player_once_and_stays_under_1_MB(saved_lesson):
+    text = saved_lesson.read_text(encoding="utf-8")
+    replays = text.count('class=\\"dq8-replay\\"')
+    assert replays >= 4, f"the executed lesson shows {replays} replays"
+    assert text.count('class=\\"dq8-replay-library\\"') == 1, "the player should be saved once"
+    size = saved_lesson.stat().st_size
+    print(f"the lesson saved after Run All: {size} bytes, {replays} replays")
+    assert size <= SAVED_LESSON_BYTES, f"the saved lesson is {size} bytes, over {SAVED_LESSON_BYTES}"
+
+
+def _every_replay_draws(page, where, expected):
+    page.wait_for_function(f"() => window.DQ8Replay && document.querySelectorAll('div.dq8-replay')"
+                           f".length >= {expected}", timeout=120_000)
+    problems = []
+    for k in range(page.locator("div.dq8-replay").count()):
+        div = page.locator("div.dq8-replay").nth(k)
+        div.evaluate("d => d.scrollIntoView({block: 'center'})")    # it starts near the view
+        try:
+            page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0",
+                                   arg=div.element_handle(), timeout=60_000)
+        except Exception:  # noqa: BLE001 - reported below
+            problems.append(f"{where}: replay {k + 1} never drew")
+            continue
+        tab = type("Tab", (), {"page": page})
+        if _pixels(tab, k)["drawn"] < 0.01:
+            problems.append(f"{where}: replay {k + 1} is blank")
+    return problems
+
+
+def test_the_saved_lesson_draws_every_replay_in_jupyterlab_notebook_7_and_plain_html(
+        browser, saved_lesson, tmp_path):
+    from book_pages import served
+
+    expected = saved_lesson.read_text(encoding="utf-8").count('class=\\"dq8-replay\\"')
+    problems = []
+    context = browser.new_context(viewport={"width": 1280, "height": 1000})
+    try:
+        with served(saved_lesson.parent) as base:        # nbconvert's page, as Colab shows plain HTML
+            page = context.new_page()
+            page.goto(f"{base}/lesson.html", wait_until="domcontentloaded", timeout=120_000)
+            problems += _every_replay_draws(page, "nbconvert's HTML", expected)
+            page.close()
+        for app, url in (("lab", "lab/tree/lesson.ipynb"), ("notebook", "notebooks/lesson.ipynb")):
+            (tmp_path / app).mkdir()
+            with JupyterServer(app, saved_lesson.parent, tmp_path / app) as server:
+                page = context.new_page()
+                page.goto(f"{server.base}/{url}?token={server.token}", timeout=120_000)
+                problems += _every_replay_draws(page, f"jupyter {app}", expected)
+                page.close()
+    finally:
+        context.close()
+    assert not problems, "\n".join(problems)
