@@ -166,10 +166,9 @@ class Tab:
                     "() => window.MathJax && MathJax.startup && MathJax.startup.promise",
                     timeout=20_000)
                 self.page.evaluate("() => MathJax.startup.promise.then(() => true)")
-                # MathJax typesets lazily, near the view (book/_ext/offline_mathjax.py):
+                # The math is typeset near the view (book/_ext/lazy_math.js):
                 # the tests read all of the page's math, so all of it is typeset.
-                self.page.evaluate("() => MathJax.startup.document.lazyTypesetAll"
-                                   " ? MathJax.startup.document.lazyTypesetAll().then(() => true) : true")
+                self.page.evaluate("() => window.DQ8Math ? DQ8Math.typesetAll().then(() => true) : true")
             except Exception as error:  # noqa: BLE001
                 problems.append(f"MathJax did not start: {error}")
         # A replay starts when it comes near the view (robots/viewer/replay.js);

@@ -10,12 +10,16 @@ The combined tex-chtml.js (1.2 MB) would also bring the contextual menu and
 the TeX packages the course never uses; the composition below is about half
 of that. Undefined macros are left as MathJax errors (no "noundefined"), so
 the browser tests catch them (they typeset the whole page first:
-``MathJax.startup.document.lazyTypesetAll()``, tests/book_pages.py).
+``DQ8Math.typesetAll()``, tests/book_pages.py).
 
-The math is typeset lazily (MathJax's ``ui/lazy``): only what comes near the
-view, as the reader scrolls, and the whole page before printing. Typesetting
-all of the lesson's math at once was one task of about 5 s on the course's
-machine, with nothing else answering (book/performance.md).
+The math is typeset lazily: only what comes near the view, as the reader
+scrolls, and the whole page before printing (``lazy_math.js``, served as
+``_static/dq8-lazy-math.js``). Typesetting all of the lesson's math at once
+was one task of about 5 s on the course's machine, with nothing else
+answering (book/performance.md). MathJax's own ``ui/lazy`` module (in the
+offline bundle) was tried first: it defers the typesetting but still
+measures the surroundings of every formula of the page at start-up, which
+was most of that task.
 """
 import importlib.util
 import shutil
@@ -28,7 +32,6 @@ COMPONENTS = [
     "[tex]/boldsymbol",
     "output/chtml",
     "a11y/assistive-mml",   # MathML for screen readers, 6 kB
-    "ui/lazy",              # typesets only the math near the view (11 kB)
 ]
 TEX_PACKAGES = ["base", "ams", "boldsymbol"]
 # Files behind them, relative to MathJax's folder: startup.js (which holds
@@ -57,6 +60,7 @@ def _configure(app, config):
     mathjax = dict(config.mathjax3_config or {})
     mathjax["loader"] = {"load": COMPONENTS}
     mathjax["tex"] = {**mathjax.get("tex", {}), "packages": TEX_PACKAGES}
+    mathjax["startup"] = {**mathjax.get("startup", {}), "typeset": False}   # lazy_math.js does
     config.mathjax3_config = mathjax
 
 
@@ -73,8 +77,20 @@ def _copy_mathjax(app, exception):
             shutil.copy2(source / part, target / part)
 
 
+LAZY_MATH = Path(__file__).with_name("lazy_math.js")
+LAZY_MATH_NAME = "dq8-lazy-math.js"
+
+
+def _copy_lazy_math(app, exception):
+    if exception is not None or app.builder.format != "html":
+        return
+    shutil.copy2(LAZY_MATH, Path(app.outdir) / "_static" / LAZY_MATH_NAME)
+
+
 def setup(app):
     mathjax_source()  # fail early, with the fix, if the package is missing
     app.connect("config-inited", _configure)
+    app.connect("build-finished", _copy_lazy_math)
+    app.add_js_file(LAZY_MATH_NAME, defer="defer")
     app.connect("build-finished", _copy_mathjax)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

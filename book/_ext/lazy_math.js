@@ -1,0 +1,55 @@
+/* The page's math, typeset as it comes near the view (book/_ext/offline_mathjax.py).
+ *
+ * MathJax starts without typesetting (startup.typeset: false); each math
+ * element is typeset when it comes within a screen's height of the view, in
+ * batches, so that a long page loads without one long task for all of its
+ * math. Before printing, and for the tests (DQ8Math.typesetAll()), all of it.
+ */
+(function () {
+  "use strict";
+  const NEAR_VIEW = "100% 0px";
+  const MATH = ".math, .output_area, .tex2jax_process, .mathjax_process";
+  const pending = new Set();
+  let observer = null, flushing = false, done = Promise.resolve();
+
+  const started = () => new Promise((resolve) => {
+    const check = () => (window.MathJax && MathJax.startup && MathJax.startup.promise
+      ? resolve(MathJax.startup.promise) : setTimeout(check, 50));
+    check();
+  });
+
+  function typeset(nodes) {
+    done = done.then(started).then(() => MathJax.typesetPromise(nodes));
+    return done;
+  }
+
+  function flush() {
+    flushing = false;
+    const nodes = [...pending];
+    pending.clear();
+    if (nodes.length) typeset(nodes);
+  }
+
+  function observe() {
+    observer = new IntersectionObserver((entries) => {
+      for (const entry of entries) {
+        if (!entry.isIntersecting) continue;
+        observer.unobserve(entry.target);
+        pending.add(entry.target);
+      }
+      if (pending.size && !flushing) { flushing = true; setTimeout(flush, 0); }
+    }, {rootMargin: NEAR_VIEW});
+    document.querySelectorAll(MATH).forEach((node) => observer.observe(node));
+  }
+
+  window.DQ8Math = {
+    typesetAll() {
+      if (observer) observer.disconnect();
+      pending.clear();
+      return typeset([...document.querySelectorAll(MATH)]);
+    },
+  };
+  window.addEventListener("beforeprint", () => window.DQ8Math.typesetAll());
+  if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", observe);
+  else observe();
+})();
