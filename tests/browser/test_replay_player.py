@@ -952,6 +952,8 @@ def _play_in_jupyterlab(browser, base, token):
                                    timeout=60_000)
             page.wait_for_timeout(500)
 
+        # First, as it changes nothing (JupyterLab's commands are recorded, not run).
+        _only_the_players_keys(page, page.locator("div.dq8-replay").nth(2))
         theme("JupyterLab Light", "true")
         for k in range(LAB_REPLAYS):
             assert _pixels(tab, k)["drawn"] > 0.01, f"JupyterLab: replay {k + 1} is blank"
@@ -991,7 +993,6 @@ def _play_in_jupyterlab(browser, base, token):
         assert not external, f"JupyterLab with replays asked the network for {external}"
         errors = [e for e in errors if not harmless(e, HARMLESS_LAB_CONSOLE_ERRORS)]
         assert not errors, f"console errors in JupyterLab: {errors}"
-        _only_the_players_keys(page, sweep)
 
     finally:
         if context is not None:
@@ -1102,7 +1103,7 @@ def _every_replay_draws(page, where, expected):
     return problems
 
 
-def test_the_saved_lesson_draws_every_replay_in_jupyterlab_notebook_7_and_plain_html(
+def test_the_saved_lesson_draws_every_replay_as_plain_html(
         browser, saved_lesson, tmp_path):
     from book_pages import served
 
@@ -1115,6 +1116,17 @@ def test_the_saved_lesson_draws_every_replay_in_jupyterlab_notebook_7_and_plain_
             page.goto(f"{base}/lesson.html", wait_until="domcontentloaded", timeout=120_000)
             problems += _every_replay_draws(page, "nbconvert's HTML", expected)
             page.close()
+    finally:
+        context.close()
+    assert not problems, "\n".join(problems)
+
+
+def test_the_saved_lesson_draws_every_replay_reopened_in_jupyterlab_and_notebook_7(
+        browser, saved_lesson, tmp_path):
+    expected = saved_lesson.read_text(encoding="utf-8").count('class=\\"dq8-replay\\"')
+    problems = []
+    context = browser.new_context(viewport={"width": 1280, "height": 1000})
+    try:
         for app, url in (("lab", "lab/tree/lesson.ipynb"), ("notebook", "notebooks/lesson.ipynb")):
             (tmp_path / app).mkdir()
             with JupyterServer(app, saved_lesson.parent, tmp_path / app) as server:
