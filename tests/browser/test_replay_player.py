@@ -1003,11 +1003,17 @@ def _play_in_jupyterlab(browser, base, token):
 _PROBE_COMMANDS_JS = """() => {
   const commands = window.jupyterapp.commands;
   window.dq8Commands = [];
+  window.dq8Execute = window.dq8Execute || commands.execute;
   commands.execute = (id, args) => { window.dq8Commands.push(id); return Promise.resolve(); };
+  window.dq8Keys = [];       // the keys that reached the document, where JupyterLab listens
+  document.addEventListener('keydown', (event) => window.dq8Keys.push(event.key));
 }"""
-# What the page's keys run in JupyterLab (its default shortcuts).
-LAB_KEYS = {"Control+s": "docmanager:save", "Escape": None,
-            "Shift+Enter": "notebook:run-cell-and-select-next"}
+_RESTORE_COMMANDS_JS = "() => { window.jupyterapp.commands.execute = window.dq8Execute; }"
+# The page's keys, the key each sends, and what they run in JupyterLab (its
+# default shortcuts; Escape's depends on the notebook's mode, so only its
+# arrival is checked).
+LAB_KEYS = {"Control+s": ("s", {"docmanager:save"}), "Escape": ("Escape", None),
+            "Shift+Enter": ("Enter", {"runmenu:run", "notebook:run-cell-and-select-next"})}
 
 
 def _only_the_players_keys(page, sweep):
@@ -1022,24 +1028,29 @@ def _only_the_players_keys(page, sweep):
     problems = []
     for name, (selector, own) in controls.items():
         control = sweep.locator(selector)
-        for key, command in LAB_KEYS.items():
-            page.evaluate("() => { window.dq8Commands.length = 0; }")
+        for key, (sent, commands) in LAB_KEYS.items():
+            page.evaluate("() => { window.dq8Commands.length = 0; window.dq8Keys.length = 0; }")
             control.focus()
-            for mine in own:           # the player's keys: they run no command of JupyterLab's
+            for mine in own:           # the player's keys: they stay the player's
                 page.keyboard.press(mine)
             # (Lumino runs a shortcut's command within the key's event, so a
             # command the keys above ran would be recorded by now.)
-            ran = page.evaluate("() => [...window.dq8Commands]")
-            if ran:
-                problems.append(f"{own} on {name} ran JupyterLab commands: {ran}")
+            ran, reached = page.evaluate("() => [[...window.dq8Commands], [...window.dq8Keys]]")
+            if ran or reached:
+                problems.append(f"{own} on {name} reached JupyterLab: keys {reached}, commands {ran}")
             page.keyboard.press(key)
             try:
-                page.wait_for_function("() => window.dq8Commands.length > 0", timeout=10_000)  # a guard
+                page.wait_for_function(f"() => window.dq8Keys.includes({sent!r})"
+                                       + (" && window.dq8Commands.length > 0" if commands else ""),
+                                       timeout=10_000)  # a guard
             except Exception:  # noqa: BLE001 - reported below
                 pass
-            ran = page.evaluate("() => [...window.dq8Commands]")
-            if not ran or (command and command not in ran):
-                problems.append(f"{key} on {name} did not reach JupyterLab ({command or 'a command'}); ran {ran}")
+            ran, reached = page.evaluate("() => [[...window.dq8Commands], [...window.dq8Keys]]")
+            if sent not in reached:
+                problems.append(f"{key} on {name} did not reach the page: {reached}")
+            elif commands and not commands & set(ran):
+                problems.append(f"{key} on {name} ran {ran}, not {sorted(commands)}")
+    page.evaluate(_RESTORE_COMMANDS_JS)
     assert not problems, "\n".join(problems)
 
 
