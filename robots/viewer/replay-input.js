@@ -11,15 +11,16 @@
  * - The mouse turns the view with a drag and pans it with a right-drag
  *   (three.js's OrbitControls).
  * - The focused view takes its own keys (below) and nothing else; a button
- *   or a slider takes only the keys it uses itself. Every other key, and every
- *   key with Ctrl, ⌘ or Alt, goes on to the page: JupyterLab's shortcuts
+ *   or a slider takes only the keys it uses itself, unmodified. Every other
+ *   key, and every key with Ctrl, ⌘ or Alt, goes on to the page: JupyterLab's shortcuts
  *   (Ctrl+S, Escape, Shift+Enter) work while a replay has the focus.
  */
 const MAC = /Mac|iPhone|iPad/.test(navigator.platform || navigator.userAgent || "");
 const HINT_MS = 1500;
 const TURN_STEP = Math.PI / 24;            // a key's turn
 const ZOOM_STEP = 1.2;                     // a key's zoom
-// The keys a control uses itself (no Ctrl, ⌘ or Alt); the view's are in onKey.
+// The keys a control uses itself (with no Ctrl, ⌘, Alt or Shift: Shift+Enter
+// is JupyterLab's); the view's are in onKey.
 const CONTROL_KEYS = {
   range: ["ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown", "Home", "End", "PageUp", "PageDown"],
   button: [" ", "Enter"],
@@ -50,7 +51,7 @@ class Input {
     for (const node of player.root.querySelectorAll("button, input[type=range]")) {
       const keys = CONTROL_KEYS[node.type === "range" ? "range" : "button"];
       node.addEventListener("keydown", (event) => {
-        if (!withCommandKey(event) && keys.includes(event.key)) event.stopPropagation();
+        if (!withCommandKey(event) && !event.shiftKey && keys.includes(event.key)) event.stopPropagation();
       });
     }
     this.resetView();
