@@ -1051,6 +1051,9 @@ def _only_the_players_keys(page, sweep):
             elif commands and not commands & set(ran):
                 problems.append(f"{key} on {name} ran {ran}, not {sorted(commands)}")
     page.evaluate(_RESTORE_COMMANDS_JS)
+    # The player's keys above moved the sweep: put it back as it opened.
+    sweep.evaluate("d => { const p = d.dq8Player; p.pause(); p.setRun(p.data.parameter.initial);"
+                   " p.setFrame(0); p.resetView(); }")
     assert not problems, "\n".join(problems)
 
 
