@@ -707,6 +707,196 @@ def test_a_browser_without_decompression_says_so_and_keeps_the_description(brows
         context.close()
 
 
+# ------------------------------------------------- the page's scroll, touch --
+
+LESSON = "notebooks/dq8_optimization_based_robot_control"
+# The view's camera and the page's scroll, read together.
+_VIEW_JS = """
+(div) => ({camera: div.dq8Player.camera.position.toArray().map(x => +x.toFixed(6)),
+           zoom: div.dq8Player.camera.zoom, scroll: document.scrollingElement.scrollTop,
+           hint: div.querySelector('.dq8-replay-hint').classList.contains('dq8-shown')})
+"""
+
+
+def _view(page, div):
+    return page.evaluate(_VIEW_JS, div.element_handle())
+
+
+def _centre(page, div):
+    div.locator("canvas.dq8-replay-canvas").evaluate("c => c.scrollIntoView({block: 'center'})")
+    div.locator("button.dq8-replay-reset").click()
+    box = div.locator("canvas.dq8-replay-canvas").bounding_box()
+    return box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+
+def _changed(page, div, home):
+    """The view once its camera differs from ``home`` (or as it is after a guard time)."""
+    try:
+        page.wait_for_function(
+            "([d, camera, zoom]) => d.dq8Player.camera.zoom !== zoom || d.dq8Player.camera.position"
+            ".toArray().map(x => +x.toFixed(6)).some((x, i) => x !== camera[i])",
+            arg=[div.element_handle(), home["camera"], home["zoom"]], timeout=10_000)   # a guard
+    except Exception:  # noqa: BLE001 - the assertion after it says what happened
+        pass
+    return _view(page, div)
+
+
+def _scrolled(page, before):
+    try:
+        page.wait_for_function(f"() => document.scrollingElement.scrollTop !== {before}",
+                               timeout=10_000)   # a guard against a hang, not a timing
+    except Exception:  # noqa: BLE001 - the assertion below says what happened
+        pass
+    return page.evaluate("() => document.scrollingElement.scrollTop")
+
+
+def _lesson_as_loaded(browser, site, **options):
+    """The lesson in a context of its own, from its first parse: nothing
+    started by the test (the ``tabs`` fixture starts every replay)."""
+    context = browser.new_context(service_workers="block", **options)
+    context.route("**/*", lambda route: route.continue_() if route.request.url.startswith(site)
+                  else route.abort())
+    page = context.new_page()
+    page.goto(f"{site}/{LESSON}.html", wait_until="domcontentloaded", timeout=120_000)
+    page.wait_for_function("() => window.DQ8Replay && document.querySelectorAll('div.dq8-replay').length",
+                           timeout=120_000)
+    return context, page
+
+
+def _started(page, div):
+    div.evaluate("d => d.scrollIntoView({block: 'center'})")
+    page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0", arg=div.element_handle(),
+                           timeout=120_000)     # a guard against a hang: a loaded machine is slow
+
+
+@pytest.fixture(scope="module")
+def laptop_page(browser, site):
+    context, page = _lesson_as_loaded(browser, site, viewport=LAPTOP)
+    yield page
+    context.close()
+
+
+def test_the_wheel_scrolls_the_page_and_zooms_the_view_only_with_ctrl_or_after_a_click(laptop_page):
+    page = laptop_page
+    div = page.locator("div.dq8-replay").first
+    _started(page, div)
+    # The wheel alone: the page scrolls, the view stays, and the hint says how to zoom.
+    x, y = _centre(page, div)
+    page.mouse.move(x, y)
+    home = _view(page, div)
+    page.mouse.wheel(0, 240)
+    after = _scrolled(page, home["scroll"])
+    shown = _view(page, div)
+    assert after > home["scroll"], f"the wheel over a replay did not scroll the page ({after})"
+    assert (shown["camera"], shown["zoom"]) == (home["camera"], home["zoom"]), \
+        "the wheel alone moved the view"
+    assert shown["hint"], "no hint says how to zoom"
+    hint = div.locator(".dq8-replay-hint").text_content()
+    assert "scroll to zoom" in hint and ("Ctrl" in hint or "⌘" in hint), hint
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOTS / "replay-wheel-scrolls-the-page.png"))
+    # Ctrl and the wheel: the view zooms and the page stays.
+    x, y = _centre(page, div)
+    page.mouse.move(x, y)
+    home = _view(page, div)
+    page.keyboard.down("Control")
+    page.mouse.wheel(0, -240)
+    page.keyboard.up("Control")
+    zoomed = _changed(page, div, home)
+    assert (zoomed["camera"], zoomed["zoom"]) != (home["camera"], home["zoom"]), "Ctrl+wheel did not zoom"
+    assert zoomed["scroll"] == home["scroll"], "Ctrl+wheel scrolled the page"
+    page.screenshot(path=str(SCREENSHOTS / "replay-ctrl-wheel-zooms.png"))
+    # After a click into the view the wheel zooms; after a click outside it scrolls again.
+    x, y = _centre(page, div)
+    page.mouse.click(x, y)
+    home = _view(page, div)
+    page.mouse.wheel(0, -240)
+    clicked = _changed(page, div, home)
+    assert clicked["zoom"] != home["zoom"] or clicked["camera"] != home["camera"], \
+        "after a click into the view the wheel did not zoom"
+    assert clicked["scroll"] == home["scroll"], "after a click into the view the wheel scrolled the page"
+    description = div.locator(".dq8-replay-description").bounding_box()
+    page.mouse.click(description["x"] + 5, description["y"] + 5)
+    page.mouse.move(x, y)
+    page.mouse.wheel(0, 240)
+    assert _scrolled(page, clicked["scroll"]) > clicked["scroll"], \
+        "after a click outside the view the wheel did not scroll the page again"
+
+
+@pytest.fixture(scope="module")
+def touch_page(browser, site):
+    """The lesson on a phone with a touch screen, as loaded."""
+    from book_pages import PHONE
+
+    context, page = _lesson_as_loaded(browser, site, viewport=PHONE, has_touch=True, is_mobile=True,
+                                      device_scale_factor=1)
+    yield page
+    context.close()
+
+
+_STARTED_JS = """() => [...document.querySelectorAll('div.dq8-replay')].map(d => ({
+  started: !!d.dq8Starting || !!d.dq8Player || !!d.querySelector('canvas'),
+  top: d.getBoundingClientRect().top, bottom: d.getBoundingClientRect().bottom}))"""
+
+
+def test_a_replay_starts_only_when_it_comes_near_the_view(touch_page):
+    page = touch_page
+    height = page.viewport_size["height"]
+    # Every replay has been handed to the player (DQ8Replay.mount), and the
+    # page has done its loading work: a replay that starts at load has begun.
+    page.wait_for_function("() => [...document.querySelectorAll('div.dq8-replay')].every(d => d.dq8Started)"
+                           " && document.readyState === 'complete'", timeout=120_000)
+    replays = page.evaluate(_STARTED_JS)
+    far = [k for k, r in enumerate(replays) if r["top"] > 3 * height or r["bottom"] < -2 * height]
+    assert far, f"no replay far from the view to check: {replays}"
+    early = [k + 1 for k in far if replays[k]["started"]]
+    assert not early, f"replays {early}, far from the view, started at load"
+    last = page.locator("div.dq8-replay").nth(far[-1])
+    _started(page, last)
+    assert "dq8-live" in (last.get_attribute("class") or ""), "a drawn replay is not marked dq8-live"
+    others = page.evaluate(_STARTED_JS)
+    assert not others[far[0]]["started"] or far[0] == far[-1], \
+        "scrolling to one replay started another far from the view"
+
+
+def _touch(cdp, kind, points):
+    cdp.send("Input.dispatchTouchEvent", {"type": kind,
+                                          "touchPoints": [{"x": x, "y": y, "id": i} for i, (x, y) in points]})
+
+
+def test_one_finger_scrolls_the_page_and_two_fingers_turn_and_zoom_the_view(touch_page):
+    page = touch_page
+    div = page.locator("div.dq8-replay").first
+    _started(page, div)
+    cdp = page.context.new_cdp_session(page)
+    box = div.locator("canvas.dq8-replay-canvas").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    # One finger up over the view: the page scrolls, the view stays.
+    home = _view(page, div)
+    _touch(cdp, "touchStart", [(0, (x, y + 60))])
+    for k in range(1, 11):
+        _touch(cdp, "touchMove", [(0, (x, y + 60 - 12 * k))])
+    _touch(cdp, "touchEnd", [])
+    after = _scrolled(page, home["scroll"])
+    moved = _view(page, div)
+    assert after > home["scroll"], "one finger over a replay did not scroll the page"
+    assert (moved["camera"], moved["zoom"]) == (home["camera"], home["zoom"]), \
+        "one finger over a replay moved the view"
+    # Two fingers, moving sideways and apart: the view turns and zooms, the page stays.
+    box = div.locator("canvas.dq8-replay-canvas").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    home = _view(page, div)
+    _touch(cdp, "touchStart", [(0, (x - 40, y)), (1, (x + 40, y))])
+    for k in range(1, 11):
+        _touch(cdp, "touchMove", [(0, (x - 40 + 3 * k, y)), (1, (x + 40 + 9 * k, y))])
+    _touch(cdp, "touchEnd", [])
+    turned = _changed(page, div, home)
+    assert turned["camera"] != home["camera"], "two fingers did not turn the view"
+    assert turned["zoom"] != home["zoom"] or not div.evaluate("d => d.dq8Player.camera.isOrthographicCamera"), \
+        "two fingers moving apart did not zoom the view"
+    assert turned["scroll"] == home["scroll"], "two fingers over a replay scrolled the page"
+
+
 # --------------------------------------------------------------- JupyterLab --
 
 LAB_NOTEBOOK = [
@@ -731,8 +921,8 @@ HARMLESS_LAB_CONSOLE_ERRORS = {
 
 
 def test_replays_play_in_jupyterlab_with_no_network(browser, tmp_path):
-    """Three replay outputs in one notebook (each carries the player inline)
-    play in JupyterLab, offline, and follow its dark theme; with the kernel
+    """Three replay outputs in one notebook (the first carries the player,
+    the others use it) play in JupyterLab, offline, and follow its dark theme; with the kernel
     shut down, the sweep's slider still switches the run, the plot follows
     it, and its cursor follows Play."""
     import nbformat
@@ -773,6 +963,12 @@ def _play_in_jupyterlab(browser, base, token):
             " && w.sessionContext.session.kernel; return k && k.status === 'idle'; }",
             timeout=120_000)
         page.evaluate("() => window.jupyterapp.commands.execute('notebook:run-all-cells')")
+        page.wait_for_function(f"() => document.querySelectorAll('div.dq8-replay').length === {LAB_REPLAYS}"
+                               " && window.DQ8Replay", timeout=120_000)
+        library = page.evaluate("() => document.querySelectorAll('script.dq8-replay-library').length")
+        assert library == 1, f"{library} of the {LAB_REPLAYS} replay outputs carry the player, not 1"
+        # A replay starts near the view; these are all used below.
+        page.evaluate("() => document.querySelectorAll('div.dq8-replay').forEach(d => DQ8Replay.start(d))")
         page.wait_for_function(
             f"() => document.querySelectorAll('div.dq8-replay').length === {LAB_REPLAYS} && "
             "[...document.querySelectorAll('div.dq8-replay')].every(d => d.dq8Player && d.dq8Player.rendered > 0)",
@@ -799,6 +995,8 @@ def _play_in_jupyterlab(browser, base, token):
                                    ".every(div => div.dataset.palette === palette)", arg=palette,
                                    timeout=60_000)
 
+        # First, as it changes nothing (JupyterLab's commands are recorded, not run).
+        _only_the_players_keys(page, page.locator("div.dq8-replay").nth(2))
         theme("JupyterLab Light", "true")
         for k in range(LAB_REPLAYS):
             assert _pixels(tab, k)["drawn"] > 0.01, f"JupyterLab: replay {k + 1} is blank"
@@ -838,6 +1036,161 @@ def _play_in_jupyterlab(browser, base, token):
         assert not external, f"JupyterLab with replays asked the network for {external}"
         errors = [e for e in errors if not harmless(e, HARMLESS_LAB_CONSOLE_ERRORS)]
         assert not errors, f"console errors in JupyterLab: {errors}"
+
     finally:
         if context is not None:
             context.close()
+
+
+# JupyterLab's commands, recorded and not run: what a key reached.
+_PROBE_COMMANDS_JS = """() => {
+  const commands = window.jupyterapp.commands;
+  window.dq8Commands = [];
+  window.dq8Execute = window.dq8Execute || commands.execute;
+  commands.execute = (id, args) => { window.dq8Commands.push(id); return Promise.resolve(); };
+  window.dq8Keys = [];       // the keys that reached the document, where JupyterLab listens
+  document.addEventListener('keydown', (event) => window.dq8Keys.push(event.key));
+}"""
+_RESTORE_COMMANDS_JS = "() => { window.jupyterapp.commands.execute = window.dq8Execute; }"
+# The page's keys, the key each sends, and what they run in JupyterLab (its
+# default shortcuts; Escape's depends on the notebook's mode, so only its
+# arrival is checked).
+LAB_KEYS = {"Control+s": ("s", {"docmanager:save"}), "Escape": ("Escape", None),
+            "Shift+Enter": ("Enter", {"runmenu:run", "notebook:run-cell-and-select-next"})}
+
+
+def _only_the_players_keys(page, sweep):
+    """Every replay control keeps its own keys and lets JupyterLab's through."""
+    assert not page.locator(".dq8-replay [data-lm-suppress-shortcuts]").count(), \
+        "a replay still blocks every JupyterLab shortcut (data-lm-suppress-shortcuts)"
+    page.evaluate(_PROBE_COMMANDS_JS)
+    controls = {"the view": ("canvas.dq8-replay-canvas", ["ArrowDown", "ArrowRight", " ", "+"]),
+                "Play": ("button.dq8-replay-play", [" "]),
+                "the time slider": ("input.dq8-replay-slider", ["ArrowRight", "ArrowDown", "Home"]),
+                "the run slider": ("input.dq8-replay-run-slider", ["ArrowLeft", "End"])}
+    problems = []
+    for name, (selector, own) in controls.items():
+        control = sweep.locator(selector)
+        for key, (sent, commands) in LAB_KEYS.items():
+            page.evaluate("() => { window.dq8Commands.length = 0; window.dq8Keys.length = 0; }")
+            control.focus()
+            for mine in own:           # the player's keys: they stay the player's
+                page.keyboard.press(mine)
+            # (Lumino runs a shortcut's command within the key's event, so a
+            # command the keys above ran would be recorded by now.)
+            ran, reached = page.evaluate("() => [[...window.dq8Commands], [...window.dq8Keys]]")
+            if ran or reached:
+                problems.append(f"{own} on {name} reached JupyterLab: keys {reached}, commands {ran}")
+            page.keyboard.press(key)
+            try:
+                page.wait_for_function(f"() => window.dq8Keys.includes({sent!r})"
+                                       + (" && window.dq8Commands.length > 0" if commands else ""),
+                                       timeout=10_000)  # a guard
+            except Exception:  # noqa: BLE001 - reported below
+                pass
+            ran, reached = page.evaluate("() => [[...window.dq8Commands], [...window.dq8Keys]]")
+            if sent not in reached:
+                problems.append(f"{key} on {name} did not reach the page: {reached}")
+            elif commands and not commands & set(ran):
+                problems.append(f"{key} on {name} ran {ran}, not {sorted(commands)}")
+    page.evaluate(_RESTORE_COMMANDS_JS)
+    # The player's keys above moved the sweep: put it back as it opened.
+    sweep.evaluate("d => { const p = d.dq8Player; p.pause(); p.setRun(p.data.parameter.initial);"
+                   " p.setFrame(0); p.resetView(); }")
+    assert not problems, "\n".join(problems)
+
+
+
+# ------------------------------------------------- the saved lesson, reopened --
+
+SAVED_LESSON_BYTES = 1_000_000      # issue 26: the lesson saved after Run All, at most 1 MB
+LESSON_NOTEBOOK = HTML.parents[1] / "notebooks" / "dq8_optimization_based_robot_control.ipynb"
+
+
+@pytest.fixture(scope="module")
+def saved_lesson(tmp_path_factory):
+    """The lesson after Run All in a fresh kernel, saved with every output (as
+    JupyterLab saves it) and trusted, as a notebook its user saved is."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    folder = tmp_path_factory.mktemp("saved-lesson")
+    nb = nbformat.read(LESSON_NOTEBOOK, as_version=4)
+    NotebookClient(nb, timeout=600, kernel_name="python3",      # a guard against a hang
+                   resources={"metadata": {"path": str(LESSON_NOTEBOOK.parent)}}).execute()
+    path = folder / "lesson.ipynb"
+    nbformat.write(nb, path)
+    jupyter = Path(sys.executable).parent / "jupyter"
+    subprocess.run([str(jupyter), "trust", str(path)], check=True, capture_output=True)
+    subprocess.run([str(jupyter), "nbconvert", "--to", "html", str(path)], check=True,
+                   capture_output=True)
+    return path
+
+
+def test_the_saved_lesson_carries_the_player_once_and_stays_under_1_MB(saved_lesson):
+    text = saved_lesson.read_text(encoding="utf-8")
+    replays = text.count('class=\\"dq8-replay\\"')
+    assert replays >= 4, f"the executed lesson shows {replays} replays"
+    assert text.count('class=\\"dq8-replay-library\\"') == 1, "the player should be saved once"
+    size = saved_lesson.stat().st_size
+    print(f"the lesson saved after Run All: {size} bytes, {replays} replays")
+    assert size <= SAVED_LESSON_BYTES, f"the saved lesson is {size} bytes, over {SAVED_LESSON_BYTES}"
+
+
+def _every_replay_draws(page, where, expected):
+    page.wait_for_function(f"() => window.DQ8Replay && document.querySelectorAll('div.dq8-replay')"
+                           f".length >= {expected}", timeout=120_000)
+    problems = []
+    for k in range(page.locator("div.dq8-replay").count()):
+        div = page.locator("div.dq8-replay").nth(k)
+        div.evaluate("d => d.scrollIntoView({block: 'center'})")    # it starts near the view
+        try:
+            page.wait_for_function("(d) => d.dq8Player && d.dq8Player.rendered > 0",
+                                   arg=div.element_handle(), timeout=60_000)
+        except Exception:  # noqa: BLE001 - reported below
+            problems.append(f"{where}: replay {k + 1} never drew")
+            continue
+        tab = type("Tab", (), {"page": page})
+        if _pixels(tab, k)["drawn"] < 0.01:
+            problems.append(f"{where}: replay {k + 1} is blank")
+    return problems
+
+
+def test_the_saved_lesson_draws_every_replay_as_plain_html(
+        browser, saved_lesson, tmp_path):
+    from book_pages import served
+
+    expected = saved_lesson.read_text(encoding="utf-8").count('class=\\"dq8-replay\\"')
+    problems = []
+    context = browser.new_context(viewport={"width": 1280, "height": 1000})
+    try:
+        with served(saved_lesson.parent) as base:        # nbconvert's page, as Colab shows plain HTML
+            page = context.new_page()
+            page.goto(f"{base}/lesson.html", wait_until="domcontentloaded", timeout=120_000)
+            problems += _every_replay_draws(page, "nbconvert's HTML", expected)
+            page.close()
+    finally:
+        context.close()
+    assert not problems, "\n".join(problems)
+
+
+def test_the_saved_lesson_draws_every_replay_reopened_in_jupyterlab_and_notebook_7(
+        browser, saved_lesson, tmp_path):
+    expected = saved_lesson.read_text(encoding="utf-8").count('class=\\"dq8-replay\\"')
+    problems = []
+    context = browser.new_context(viewport={"width": 1280, "height": 1000})
+    try:
+        for app, url in (("lab", "lab/tree/lesson.ipynb"), ("notebook", "notebooks/lesson.ipynb")):
+            (tmp_path / app).mkdir()
+            with JupyterServer(app, saved_lesson.parent, tmp_path / app) as server:
+                page = context.new_page()
+                page.goto(f"{server.base}/{url}?token={server.token}", timeout=120_000)
+                problems += _every_replay_draws(page, f"jupyter {app}", expected)
+                page.close()
+    finally:
+        context.close()
+    assert not problems, "\n".join(problems)
