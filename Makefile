@@ -24,7 +24,7 @@ KERNEL_SETTINGS := c.InlineBackend.print_figure_kwargs = {"bbox_inches": None}
 # Kernels come from this environment, whatever else the machine has.
 export JUPYTER_PATH := $(abspath $(VENV))/share/jupyter
 
-.PHONY: setup book test test-latest repository lab serve outputs bench starter grade autograder viewer clean
+.PHONY: setup book pdf test test-latest repository lab serve outputs bench starter grade autograder viewer clean
 
 setup: $(STAMP) $(LAB_OVERRIDES) $(KERNEL_CONFIG)
 
@@ -59,8 +59,8 @@ book: $(STAMP) $(KERNEL_CONFIG) $(CODE_STAMP)
 	$(BIN)/jupyter-book build . -W -n --keep-going
 	@echo "The book is at $(abspath $(HTML))/index.html (or run: make serve)"
 
-## test: build the book, then run every test (nbval, pytest, browser)
-test: book $(LAB_OVERRIDES)
+## test: build the book and its PDF, then run every test (nbval, pytest, browser)
+test: book pdf $(LAB_OVERRIDES)
 	bash .ci/install-chromium
 	bash .ci/install-bubblewrap
 	$(BIN)/python -m pytest -n 2 --dist loadfile
@@ -111,6 +111,19 @@ grade: $(STAMP)
 ## without the reference solution) in _build/autograder/autograder.zip
 autograder: $(STAMP)
 	$(BIN)/python -m robots.homework.autograder build _build/autograder
+
+## pdf: the book as one PDF, _build/pdf/dq8-course.pdf (XeLaTeX with Debian's
+## TeX Live, installed by .ci/install-tex when root): every replay as a strip
+## of keyframes, the solutions at each chapter's end
+PDF := _build/pdf/dq8-course.pdf
+pdf: $(STAMP) $(KERNEL_CONFIG) $(CODE_STAMP)
+	bash .ci/install-tex
+	$(BIN)/jupyter-book build . --builder pdflatex -W -n --keep-going
+	mkdir -p $(dir $(PDF))
+	cp _build/latex/dq8-course.pdf $(PDF)
+	@# Served beside the book, where its download menu links it.
+	if [ -d $(HTML) ]; then cp $(PDF) $(HTML)/dq8-course.pdf; fi
+	@echo "The PDF is at $(abspath $(PDF))"
 
 ## viewer: rebuild robots/viewer/three-bundle.min.js from three.js on npm (needs npm)
 viewer:

@@ -23,6 +23,13 @@ parse:
     - html_image
     - substitution
 
+# The PDF (make pdf): XeLaTeX, for the Unicode of the prose (η, λ, ≥).
+latex:
+  latex_engine: xelatex
+  use_jupyterbook_latex: true
+  latex_documents:
+    targetname: dq8-course.tex
+
 bibtex_bibfiles:
   - book/references.bib
 
@@ -58,20 +65,33 @@ sphinx:
     starter_files: book/_ext
     replay_assets: book/_ext
     accessibility: book/_ext
+    # Each replay as a strip of keyframes: in the PDF, in print, without WebGL.
+    keyframes: book/_ext
+    # The PDF's own layout: the solutions at each chapter's end.
+    pdf_book: book/_ext
     # The download button's .ipynb and the Colab button: the reader copies.
     reader_copies: book/_ext
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true
+    # The PDF takes a replay's HTML, which book/_ext/keyframes.py turns into
+    # its strip of keyframes (LaTeX would otherwise drop it without a trace).
+    nb_mime_priority_overrides: [["latex", "text/html", 5]]
+    # bbm, which Jupyter Book's LaTeX class loads, as a stand-in (book/_latex/bbm.sty).
+    latex_additional_files: [book/_latex/bbm.sty]
+    latex_elements:
+      # The notebooks number their own sections ("3. Quadratic optimization"):
+      # LaTeX numbers the chapters only, so no section reads "1.4 3. ...".
+      preamble: \setcounter{secnumdepth}{0}
     bibtex_reference_style: author_year
     html_show_sourcelink: false
     # The weekly link check (linkcheck.yml): `make serve`'s local address is
     # not a link to check.
     linkcheck_ignore: ['^http://127\.0\.0\.1']
     html_static_path: [book/_static]
-    html_css_files: [dq8.css]
-    html_js_files: [dq8.js]
+    html_css_files: [dq8.css, dq8-keyframes.css]
+    html_js_files: [dq8.js, dq8-pdf.js]
     # The reader's colour mode (the theme's switcher, else the system's).
     # Left unset, the mode is empty and pydata-sphinx-theme logs
     # "Got invalid theme mode" in the console of every page.

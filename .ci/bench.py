@@ -8,7 +8,8 @@
    runs, frames, interval, simulated duration, build time (the cell's run
    time) and embedded data.
 3. The book built from a clean copy of the repository (notebooks executed),
-   then rebuilt after a prose-only edit (a markdown cell changed).
+   then rebuilt after a prose-only edit (a markdown cell changed), then its
+   PDF (make pdf): build time, size and pages against their budgets.
 4. Every page of the built copy opened in Chromium: bytes of the HTML and of
    everything it loads (scripts, styles, fonts, images), by kind, and the
    heaviest page; for each replay the frames drawn per second while it
@@ -125,7 +126,28 @@ def build_twice():
     prose.source += "\n\nA prose-only edit."
     nbformat.write(nb, lesson)
     print(f"rebuild after a prose-only edit of {lesson.name}: {timed_build():.1f} s")
+    pdf_build(copy)
     return folder, copy / "_build" / "html"
+
+
+#: The PDF's budgets (issue 25): built in 5 min at most, 20 MB at most.
+PDF_BUDGET_S, PDF_BUDGET_MB = 300, 20
+
+
+def pdf_build(copy):
+    """The PDF of the built copy (its notebooks already executed, as in make test)."""
+    heading("PDF (make pdf)")
+    command = [str(BIN / "jupyter-book"), "build", str(copy), "--builder", "pdflatex",
+               "-W", "-n", "--keep-going"]
+    started = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    seconds = time.perf_counter() - started
+    pdf = copy / "_build" / "latex" / "dq8-course.pdf"
+    pages = re.search(r"Pages:\s+(\d+)", subprocess.run(
+        ["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout)[1]
+    print(f"PDF built in {seconds:.1f} s (budget {PDF_BUDGET_S} s; notebooks from the "
+          f"cache of the clean build), {pdf.stat().st_size / 1e6:.2f} MB (budget "
+          f"{PDF_BUDGET_MB} MB), {pages} pages")
 
 
 # After MathJax has typeset a long page, Chromium lays it out and paints it:

@@ -1,7 +1,8 @@
 # The README's commands on every push and pull request (.ci/run: `make book`,
 # then `make test`), in the kind of machine the course is tested on: Debian 12
 # with Python 3.11, as root, Debian's Chromium. The built site and the browser
-# tests' screenshots are uploaded as artifacts; on main the site is deployed to
+# tests' screenshots are uploaded as artifacts, and so is the book's PDF (make
+# pdf, which make test builds); on main the site, the PDF beside it, is deployed to
 # GitHub Pages (Settings -> Pages -> Source: GitHub Actions), and the reader
 # copies of the notebooks (book/_ext/reader_copies.py) are pushed to the branch
 # reader-copies, which the book's Colab buttons open.
@@ -48,6 +49,13 @@ jobs:
         with:
           name: site
           path: _build/html
+          if-no-files-found: warn
+      - name: Upload the book's PDF
+        if: ${{ !cancelled() }}
+        uses: actions/upload-artifact@043fb46d1a93c77aae656e7c1c64a875d1fc6a0a # v7.0.1
+        with:
+          name: pdf
+          path: _build/pdf/dq8-course.pdf
           if-no-files-found: warn
       - name: Upload the browser tests' screenshots
         if: ${{ !cancelled() }}

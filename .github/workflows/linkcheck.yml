@@ -36,6 +36,11 @@ jobs:
         run: make setup
       - name: Check the external links
         run: .venv/bin/jupyter-book build . --builder linkcheck
+      - name: Check the PDF's external links
+        run: |
+          bash .ci/install-tex
+          make pdf
+          .venv/bin/python .ci/pdf_links.py | tee -a _build/linkcheck/output.txt
       - name: Report the links that are not fine
         if: ${{ !cancelled() }}
         run: |

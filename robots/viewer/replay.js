@@ -136,6 +136,11 @@
   }
   const spoken = (name) => name.replace("_", "");
 
+  function hasWebGL() {
+    const canvas = document.createElement("canvas");
+    return Boolean(canvas.getContext("webgl2") || canvas.getContext("webgl"));
+  }
+
   // Software WebGL (SwiftShader, llvmpipe) pays for multisampling on the CPU,
   // several milliseconds a frame (book/performance.md): draw without it there.
   let softwareWebGL = null;
@@ -771,6 +776,17 @@
         const message = element("p", {class: "dq8-replay-error", text: "This browser cannot unpack "
           + "the replay (it lacks DecompressionStream: Chrome 80, Firefox 113, Safari 16.4 and later "
           + "have it). The text below describes the motion."});
+        root.insertBefore(message, root.querySelector(".dq8-replay-description"));
+        return null;
+      }
+      if (!hasWebGL()) {
+        // The book puts a strip of keyframes in the replay (book/_ext/keyframes.py);
+        // its stylesheet shows it for this class.
+        root.classList.add("dq8-no-webgl");
+        const message = element("p", {class: "dq8-replay-error", text: "This browser has no "
+          + "WebGL, so the replay cannot play here. "
+          + (root.querySelector(".dq8-keyframes") ? "Its keyframes show the motion; " : "")
+          + "the text below describes it."});
         root.insertBefore(message, root.querySelector(".dq8-replay-description"));
         return null;
       }

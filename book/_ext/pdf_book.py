@@ -1,0 +1,63 @@
+"""What the PDF (``make pdf``, the LaTeX builder) does differently from the
+HTML book.
+
+- **Solutions at the end of each chapter.** In the HTML book a solution is a
+  folded dropdown under its exercise; on paper it would sit in plain view
+  under the question. Every solution of a chapter (a notebook or a page)
+  moves, in order, to a section "Solutions" at the chapter's end; its title
+  still names and links its exercise.
+
+Only the LaTeX builder runs this (a post-transform on the assembled
+document), so the HTML book and the doctrees it caches are untouched.
+"""
+from docutils import nodes
+from sphinx import addnodes
+from sphinx.transforms.post_transforms import SphinxPostTransform
+
+SOLUTIONS_TITLE = "Solutions"
+
+
+def repair_parents(node):
+    """Set every node's parent from the tree itself. Jupyter Book's LaTeX
+    post-transform (sphinx-jupyterbook-latex, priority 700) moves children
+    into new nodes without updating their ``parent``, so a walk up from a
+    node can leave the tree; a walk down cannot."""
+    for child in node.children:
+        child.parent = node
+        if isinstance(child, nodes.Element):
+            repair_parents(child)
+
+
+def chapter_of(node):
+    """The start_of_file (one document of the book) a node belongs to."""
+    while node is not None and not isinstance(node, addnodes.start_of_file):
+        node = node.parent
+    return node
+
+
+class SolutionsAtTheEnd(SphinxPostTransform):
+    default_priority = 760          # after sphinx-jupyterbook-latex's restructuring
+    builders = ("latex",)
+
+    def run(self, **kwargs):
+        from sphinx_exercise.nodes import solution_node
+
+        repair_parents(self.document)
+        for chapter in list(self.document.findall(addnodes.start_of_file)):
+            solutions = [node for node in chapter.findall(solution_node)
+                         if chapter_of(node) is chapter]
+            if not solutions:
+                continue
+            home = next((child for child in chapter.children
+                         if isinstance(child, nodes.section)), chapter)
+            section = nodes.section(ids=[f"solutions-{chapter['docname']}".replace("/", "-")])
+            section += nodes.title(text=SOLUTIONS_TITLE)
+            for solution in solutions:
+                solution.parent.remove(solution)
+                section += solution
+            home += section
+
+
+def setup(app):
+    app.add_post_transform(SolutionsAtTheEnd)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,175 @@
+"""The book as a PDF (``make pdf``, built by ``make test`` before pytest).
+
+Read with poppler's ``pdftotext`` (Debian's poppler-utils, which
+``.ci/install-tex`` installs with TeX Live): every notebook's section
+headings are in it, no raw MyST, every exercise with its solution in the
+"Solutions" section at its chapter's end, every replay as its strip of
+keyframes with the address of its live page, one bibliography, and a size
+within its budget (a count of bytes, not a time).
+"""
+import json
+import re
+import shutil
+import subprocess
+from functools import lru_cache
+
+import pytest
+
+from conftest import NOTEBOOKS, ROOT
+
+PDF = ROOT / "_build" / "pdf" / "dq8-course.pdf"
+#: Budget of the PDF's size [bytes] (issue 25): a byte count, stable on any machine.
+MOST_BYTES = 20 * 1024 * 1024
+#: What raw MyST looks like when a directive or role was not rendered.
+RAW_MYST = re.compile(r":::|\{cite|\{exercise|\{solution|\{doc\}|\{math\}|\{ref\}|```\{")
+#: Replay cells are the only cells tagged so (tests/notebooks/test_notebook_contract.py).
+REPLAY_TAG = "nbval-ignore-output"
+
+
+@lru_cache(maxsize=None)
+def pdf_text():
+    if not PDF.is_file():
+        pytest.fail(f"{PDF} is missing: run `make pdf` (make test builds it).")
+    if shutil.which("pdftotext") is None:
+        pytest.fail("pdftotext is missing: run `bash .ci/install-tex` "
+                    "(or: sudo apt-get install poppler-utils).")
+    text = subprocess.run(["pdftotext", "-layout", "-enc", "UTF-8", str(PDF), "-"],
+                          capture_output=True, text=True, check=True).stdout
+    return text
+
+
+def flat(text):
+    """Words only, one space apart (pdftotext breaks and hyphenates lines)."""
+    text = text.replace("\u2019", "'").replace("\u2018", "'")
+    text = re.sub(r"-\n\s*", "", text)
+    return re.sub(r"\s+", " ", text).strip()
+
+
+def _markdown_cells(notebook):
+    cells = json.loads(notebook.read_text(encoding="utf-8"))["cells"]
+    return [("".join(c["source"]), c.get("id")) for c in cells if c["cell_type"] == "markdown"]
+
+
+MATH = "\x00"   # where a heading has math: typeset apart, matched by anything short
+
+
+def headings(notebook):
+    """The notebook's section headings, as words (markup removed, math as MATH)."""
+    found = []
+    for source, _ in _markdown_cells(notebook):
+        fence = False
+        for line in source.splitlines():
+            if line.startswith("```"):
+                fence = not fence
+            match = re.match(r"^(#{1,4})\s+(.*)$", line)
+            if match and not fence:
+                title = re.sub(r"\$[^$]*\$", f" {MATH} ", match.group(2))
+                title = re.sub(r"\{[a-z]+\}`([^`<]*)[^`]*`", r"\1", title)   # roles
+                title = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", title)         # links
+                title = re.sub(r"[`*]", "", title)
+                found.append(" ".join(title.split()))
+    return [title for title in found if title.strip(MATH + " ")]
+
+
+def heading_pattern(title):
+    """Its words in order, whatever pdftotext put between them."""
+    parts = []
+    for word in title.split():
+        if word == MATH:
+            parts.append(r".{0,60}?")
+        else:
+            word = re.sub(r"^\W+|\W+$", "", word.lower())
+            if word:
+                parts.append(re.escape(word))
+    return r"\W*".join(parts)
+
+
+def replay_cells(notebook):
+    cells = json.loads(notebook.read_text(encoding="utf-8"))["cells"]
+    return [c.get("id") for c in cells if c["cell_type"] == "code"
+            and REPLAY_TAG in c.get("metadata", {}).get("tags", [])]
+
+
+def test_the_pdf_is_there_and_within_its_size():
+    assert PDF.is_file(), f"{PDF} is missing: run `make pdf`"
+    size = PDF.stat().st_size
+    assert 100_000 < size <= MOST_BYTES, f"the PDF is {size / 1e6:.1f} MB (budget 20 MB)"
+
+
+@pytest.mark.parametrize("notebook", NOTEBOOKS, ids=lambda p: p.stem)
+def test_every_heading_of_every_notebook_is_in_the_pdf(notebook):
+    text = flat(pdf_text()).lower()
+    missing = []
+    for title in headings(notebook):
+        if not re.search(heading_pattern(title), text):
+            missing.append(title)
+    assert not missing, f"{notebook.name}: headings missing from the PDF: {missing}"
+    assert headings(notebook), f"{notebook.name}: no heading found (the reader is broken)"
+
+
+def test_no_raw_myst_in_the_pdf():
+    hits = [m.group(0) + " in «" + flat(pdf_text()[max(0, m.start() - 60):m.end() + 60]) + "»"
+            for m in RAW_MYST.finditer(pdf_text())]
+    assert not hits, f"raw MyST in the PDF: {hits[:5]}"
+
+
+def _exercise_numbers():
+    from robots.exercises.registry import exercises
+    return sorted({exercise.number for exercise in exercises()})
+
+
+def test_every_exercise_is_in_the_pdf_with_its_solution_at_its_chapters_end():
+    from robots.exercises.registry import exercises
+    text = flat(pdf_text())
+    chapters = {}
+    for exercise in exercises():
+        chapters.setdefault(exercise.chapter, []).append(exercise.number)
+    assert chapters, "the registry lists no exercise"
+    for chapter, numbers in chapters.items():
+        asked, solved = [], []
+        for n in sorted(numbers):
+            exercise = re.search(rf"\bExercise {n}\b", text)
+            solution = re.search(rf"\bSolution to Exercise {n}\b", text)
+            assert exercise, f"Exercise {n} is not in the PDF"
+            assert solution, f"the solution to Exercise {n} is not in the PDF"
+            asked.append(exercise.start())
+            solved.append(solution.start())
+        # Never inline: every solution after the chapter's last exercise,
+        # in a Solutions section that starts after it.
+        assert max(asked) < min(solved), \
+            f"{chapter.notebook}: a solution comes before the chapter's last exercise"
+        heading = text.rfind(" Solutions ", max(asked), min(solved))
+        assert heading != -1, f"{chapter.notebook}: no Solutions section before its solutions"
+        assert solved == sorted(solved), f"{chapter.notebook}: solutions out of order"
+
+
+def pdf_links():
+    """Every link annotation of the PDF: (page, url), from poppler's pdfinfo."""
+    listing = subprocess.run(["pdfinfo", "-url", str(PDF)], capture_output=True, text=True,
+                             check=True).stdout.splitlines()[1:]
+    return [(int(line.split()[0]), line.split()[-1]) for line in listing if line.strip()]
+
+
+def test_every_replay_is_a_strip_of_keyframes_with_its_live_address():
+    text = flat(pdf_text())
+    expected = {nb: len(replay_cells(nb)) for nb in NOTEBOOKS}
+    assert sum(expected.values()) > 0, f"no cell tagged {REPLAY_TAG}: the contract changed"
+    strips = re.findall(r"Keyframes of the replay at t = 0\.00 s", text)
+    assert len(strips) == sum(expected.values()), \
+        f"{len(strips)} strips in the PDF for {sum(expected.values())} replay cells"
+    assert len(re.findall(r"Live replay: https://", text)) == len(strips)
+    linked = {url for _, url in pdf_links()}
+    for notebook, count in expected.items():
+        if count:
+            page = notebook.relative_to(ROOT).with_suffix(".html").as_posix()
+            assert any(url.endswith("/" + page) and ".github.io/" in url for url in linked), \
+                f"no link to the live page of {notebook.name}"
+
+
+def test_one_bibliography():
+    text = pdf_text()
+    # Each entry is listed once: one bibliography, not one per page.
+    entries = re.findall(r"^\s*\[AM21\]\s+Bruno", text, re.M)
+    assert len(entries) == 1, f"the entry [AM21] is listed {len(entries)} times"
+    assert len(re.findall(r"^Bibliography\s+\d+\s*$", text, re.M)) == 1, \
+        "the contents should list one Bibliography"
