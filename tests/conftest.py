@@ -7,7 +7,8 @@ the path, see ``pythonpath`` in pyproject.toml).
 
 Every test under ``tests/browser/`` needs Debian's Chromium and gets the
 ``browser`` marker, so ``pytest -m "not browser"`` runs everything else on a
-machine without it.
+machine without it; every test under ``tests/pdf/`` reads the built PDF
+(``make pdf``) and gets the ``pdf`` marker.
 """
 import os
 from pathlib import Path
@@ -30,12 +31,15 @@ HTML = ROOT / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
 
 BROWSER_TESTS = Path(__file__).resolve().parent / "browser"
+PDF_TESTS = Path(__file__).resolve().parent / "pdf"
 
 
 def pytest_collection_modifyitems(items):
     for item in items:
         if BROWSER_TESTS in Path(item.path).resolve().parents:
             item.add_marker(pytest.mark.browser)
+        if PDF_TESTS in Path(item.path).resolve().parents:
+            item.add_marker(pytest.mark.pdf)
 
 
 # ------------------------------------------------------ browser fixtures --
