@@ -21,6 +21,10 @@ LAB_OVERRIDES := $(VENV)/share/jupyter/lab/settings/overrides.json
 # (book/performance.md). Elsewhere (Colab) figures are cropped, as usual.
 KERNEL_CONFIG := $(VENV)/etc/ipython/ipython_kernel_config.py
 KERNEL_SETTINGS := c.InlineBackend.print_figure_kwargs = {"bbox_inches": None}
+# In the book's build (DQ8_PRINT_FIGURES, set below) each figure is also kept
+# as a vector PDF, which the PDF prints (the HTML pages show the PNG); the
+# notebooks, nbval and the bench draw PNG only, once.
+PRINT_FIGURES := import os; c.InlineBackend.figure_formats = {"png", "pdf"} if os.environ.get("DQ8_PRINT_FIGURES") else {"png"}
 # Kernels come from this environment, whatever else the machine has.
 export JUPYTER_PATH := $(abspath $(VENV))/share/jupyter
 
@@ -42,6 +46,7 @@ $(LAB_OVERRIDES): Makefile | $(STAMP)
 $(KERNEL_CONFIG): Makefile | $(STAMP)
 	mkdir -p $(dir $@)
 	echo '$(KERNEL_SETTINGS)' > $@
+	echo '$(PRINT_FIGURES)' >> $@
 
 # jupyter-cache keys a notebook on its own code cells only, and Sphinx re-reads
 # only changed files: when the code the notebooks import (or the kernel's
@@ -56,7 +61,7 @@ $(CODE_STAMP): $(IMPORTED_CODE) $(KERNEL_CONFIG)
 
 ## book: build the HTML book into _build/html (executes the notebooks, cached)
 book: $(STAMP) $(KERNEL_CONFIG) $(CODE_STAMP)
-	$(BIN)/jupyter-book build . -W -n --keep-going
+	DQ8_PRINT_FIGURES=1 $(BIN)/jupyter-book build . -W -n --keep-going
 	@echo "The book is at $(abspath $(HTML))/index.html (or run: make serve)"
 
 ## test: build the book and its PDF, then run every test (nbval, pytest, browser)
@@ -118,7 +123,7 @@ autograder: $(STAMP)
 PDF := _build/pdf/dq8-course.pdf
 pdf: $(STAMP) $(KERNEL_CONFIG) $(CODE_STAMP)
 	bash .ci/install-tex
-	$(BIN)/jupyter-book build . --builder pdflatex -W -n --keep-going
+	DQ8_PRINT_FIGURES=1 $(BIN)/jupyter-book build . --builder pdflatex -W -n --keep-going
 	mkdir -p $(dir $(PDF))
 	cp _build/latex/dq8-course.pdf $(PDF)
 	@# Served beside the book, where its download menu links it.

@@ -18,6 +18,7 @@
    canvas of the same size), the time to draw one, and for each sweep the
    time a switch of the parameter takes to redraw.
 """
+import os
 import re
 import shutil
 import subprocess
@@ -106,6 +107,10 @@ def execute(path):
                   f"{len(data.encode()) / 1000:.1f} kB of data")
 
 
+#: As make book and make pdf build: figures kept as vector PDF too (Makefile).
+BOOK_BUILD_ENV = dict(os.environ, DQ8_PRINT_FIGURES="1")
+
+
 def build_twice():
     """Clean build of a copy, then a rebuild after a prose-only edit."""
     folder = Path(tempfile.mkdtemp(prefix="dq8-bench-"))
@@ -115,7 +120,8 @@ def build_twice():
 
     def timed_build():
         started = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env=BOOK_BUILD_ENV)
         return time.perf_counter() - started
 
     heading("book build")
@@ -140,7 +146,8 @@ def pdf_build(copy):
     command = [str(BIN / "jupyter-book"), "build", str(copy), "--builder", "pdflatex",
                "-W", "-n", "--keep-going"]
     started = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   env=BOOK_BUILD_ENV)
     seconds = time.perf_counter() - started
     pdf = copy / "_build" / "latex" / "dq8-course.pdf"
     pages = re.search(r"Pages:\s+(\d+)", subprocess.run(

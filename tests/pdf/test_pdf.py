@@ -4,8 +4,9 @@ Read with poppler's ``pdftotext`` (Debian's poppler-utils, which
 ``.ci/install-tex`` installs with TeX Live): every notebook's section
 headings are in it, no raw MyST, every exercise with its solution in the
 "Solutions" section at its chapter's end, every replay as its strip of
-keyframes with the address of its live page, one bibliography, and a size
-within its budget (a count of bytes, not a time).
+keyframes with the address of its live page (and its QR code), every
+figure a vector drawing, one bibliography, and a size within its budget (a
+count of bytes, not a time).
 """
 import json
 import re
@@ -157,7 +158,7 @@ def test_every_replay_is_a_strip_of_keyframes_with_its_live_address():
     strips = re.findall(r"Keyframes of the replay at t = 0\.00 s", text)
     assert len(strips) == sum(expected.values()), \
         f"{len(strips)} strips in the PDF for {sum(expected.values())} replay cells"
-    assert len(re.findall(r"Live replay: https://", text)) == len(strips)
+    assert len(re.findall(r"Live replay: https:\s*//", text)) == len(strips)
     linked = {url for _, url in pdf_links()}
     for notebook, count in expected.items():
         if count:
@@ -173,3 +174,17 @@ def test_one_bibliography():
     assert len(entries) == 1, f"the entry [AM21] is listed {len(entries)} times"
     assert len(re.findall(r"^Bibliography\s+\d+\s*$", text, re.M)) == 1, \
         "the contents should list one Bibliography"
+
+
+def test_the_figures_are_vector_only_the_strips_and_their_codes_are_images():
+    """make pdf keeps every matplotlib figure as a vector PDF (the Makefile's
+    DQ8_PRINT_FIGURES): the PDF's only raster images are the keyframe strips
+    and their QR codes (each with its transparency mask)."""
+    listing = subprocess.run(["pdfimages", "-list", str(PDF)], capture_output=True,
+                             text=True, check=True).stdout.splitlines()[2:]
+    images = [line.split() for line in listing if line.split() and line.split()[2] == "image"]
+    strips = len(re.findall(r"Keyframes of the replay at t = 0\.00 s", flat(pdf_text())))
+    assert strips > 0
+    assert len(images) == 2 * strips, \
+        f"{len(images)} raster images for {strips} strips and their QR codes: a figure " \
+        "was printed as a bitmap (is DQ8_PRINT_FIGURES set for the build?)"
