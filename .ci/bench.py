@@ -8,7 +8,8 @@
    runs, frames, interval, simulated duration, build time (the cell's run
    time) and embedded data.
 3. The book built from a clean copy of the repository (notebooks executed),
-   then rebuilt after a prose-only edit (a markdown cell changed).
+   then rebuilt after a prose-only edit (a markdown cell changed), then its
+   PDF (make pdf): build time, size and pages against their budgets.
 4. Every page of the built copy opened in Chromium: bytes of the HTML and of
    everything it loads (scripts, styles, fonts, images), by kind, and the
    heaviest page; for each replay the frames drawn per second while it
@@ -34,6 +35,7 @@ the rebuild, the heaviest page) against its limit. `--check` (`make
 bench-check`) then fails if one is over: for a quiet machine, never in CI,
 whose neighbours' load would decide it (issue 27).
 """
+import os
 import re
 import shutil
 import subprocess
@@ -156,6 +158,10 @@ def execute(path):
                   f"{len(data.encode()) / 1000:.1f} kB of data")
 
 
+#: As make book and make pdf build: figures kept as vector PDF too (Makefile).
+BOOK_BUILD_ENV = dict(os.environ, DQ8_PRINT_FIGURES="1")
+
+
 def build_twice():
     """Clean build of a copy, then a rebuild after a prose-only edit."""
     folder = Path(tempfile.mkdtemp(prefix="dq8-bench-"))
@@ -165,7 +171,8 @@ def build_twice():
 
     def timed_build():
         started = time.perf_counter()
-        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                       env=BOOK_BUILD_ENV)
         return time.perf_counter() - started
 
     heading("book build")
@@ -178,7 +185,30 @@ def build_twice():
     rebuild = timed_build()
     print(f"rebuild after a prose-only edit of {lesson.name}: {rebuild:.1f} s "
           f"({budget('rebuild after a prose-only edit', rebuild, 10, 's')})")
+    pdf_build(copy)
     return folder, copy / "_build" / "html"
+
+
+#: The PDF's budgets (issue 25): built in 5 min at most, 20 MB at most.
+PDF_BUDGET_S, PDF_BUDGET_MB = 300, 20
+
+
+def pdf_build(copy):
+    """The PDF of the built copy (its notebooks already executed, as in make test)."""
+    heading("PDF (make pdf)")
+    command = [str(BIN / "jupyter-book"), "build", str(copy), "--builder", "pdflatex",
+               "-W", "-n", "--keep-going"]
+    started = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                   env=BOOK_BUILD_ENV)
+    seconds = time.perf_counter() - started
+    pdf = copy / "_build" / "latex" / "dq8-course.pdf"
+    pages = re.search(r"Pages:\s+(\d+)", subprocess.run(
+        ["pdfinfo", str(pdf)], capture_output=True, text=True, check=True).stdout)[1]
+    megabytes = pdf.stat().st_size / 1e6
+    print(f"PDF built in {seconds:.1f} s ({budget('the PDF build', seconds, PDF_BUDGET_S, 's')}; "
+          f"notebooks from the cache of the clean build), {megabytes:.2f} MB "
+          f"({budget('the PDF size', megabytes, PDF_BUDGET_MB, 'MB')}), {pages} pages")
 
 
 # After MathJax has typeset a long page, Chromium lays it out and paints it:

@@ -7,7 +7,8 @@ the path, see ``pythonpath`` in pyproject.toml).
 
 Every test under ``tests/browser/`` needs Debian's Chromium and gets the
 ``browser`` marker, so ``pytest -m "not browser"`` runs everything else on a
-machine without it.
+machine without it; every test under ``tests/pdf/`` reads the built PDF
+(``make pdf``) and gets the ``pdf`` marker.
 
 No test may depend on how fast the machine is (issue 27): hypothesis has no
 deadline here, and ``-n 2 --dist loadfile`` puts the tests that share a
@@ -42,6 +43,7 @@ HTML = ROOT / "_build" / "html"
 SCREENSHOTS = ROOT / "_build" / "screenshots"
 
 BROWSER_TESTS = Path(__file__).resolve().parent / "browser"
+PDF_TESTS = Path(__file__).resolve().parent / "pdf"
 
 
 #: Tests that read a notebook's run in this process (notebook_cells.run_cells
@@ -81,6 +83,8 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if BROWSER_TESTS in Path(item.path).resolve().parents:
             item.add_marker(pytest.mark.browser)
+        if PDF_TESTS in Path(item.path).resolve().parents:
+            item.add_marker(pytest.mark.pdf)
 
 
 # ------------------------------------------------------ browser fixtures --

@@ -293,6 +293,21 @@ function say(root, text) {
 
 const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
 
+function hasWebGL() {
+  const canvas = document.createElement("canvas");
+  return Boolean(canvas.getContext("webgl2") || canvas.getContext("webgl"));
+}
+
+// No WebGL: the view and its controls go, and the class shows the replay's
+// strip of keyframes where the book put one (book/_ext/keyframes.py, dq8-keyframes.css).
+function withoutWebGL(root, why) {
+  root.classList.add("dq8-no-webgl");
+  root.querySelectorAll(".dq8-replay-view, .dq8-replay-controls").forEach((node) => node.remove());
+  const strip = root.querySelector(".dq8-keyframes") ? "Its keyframes show the motion; " : "";
+  say(root, `This browser cannot draw the replay (WebGL is not available${why}). ${strip}` +
+            "the text below describes it.");
+}
+
 function start(root) {
   if (!root.dq8Starting) {
     root.dq8Starting = queue = queue.then(async () => {
@@ -303,9 +318,7 @@ function start(root) {
       try {
         player = new Player(root, data, runs);
       } catch (error) {
-        root.querySelectorAll(".dq8-replay-view, .dq8-replay-controls").forEach((node) => node.remove());
-        say(root, "This browser cannot draw the replay (WebGL is not available: " +
-                  `${error.message}). The text below describes the motion.`);
+        withoutWebGL(root, `: ${error.message}`);
         return null;
       }
       root.dq8Player = player;
@@ -332,6 +345,11 @@ window.DQ8Replay = {
     if (typeof DecompressionStream === "undefined") {
       say(root, "This browser cannot unpack the replay (it lacks DecompressionStream: Chrome 80, "
                 + "Firefox 113, Safari 16.4 and later have it). The text below describes the motion.");
+      root.dq8Start(null);
+      return root.dq8Started;
+    }
+    if (!hasWebGL()) {           // known at once: the strip shows without waiting for the view
+      withoutWebGL(root, "");
       root.dq8Start(null);
       return root.dq8Started;
     }
