@@ -24,7 +24,13 @@ from notebook_cells import run_cells
 #: the lesson 10404 QP solves and 5 figures, the chapter 5243 and 4), plus 15 %.
 CEILINGS = {
     LESSON: {"qp_solves": 12_000, "figures": 6},
-    GOING_FURTHER: {"qp_solves": 6_000, "figures": 5},
+    # Issue 23's chapter (the layered pattern beside a wall that keeps moving,
+    # the rho and L1 runs, settled 10 s runs, the look-ahead at tau = 0.08 s):
+    # 7303 solves. `make bench` on 2026-12-20, quiet, one run after the other:
+    # the chapter before it 5.42 s, this one 5.95 s (the lesson, unchanged in
+    # its work, 6.79 s: this machine is slower than the one of the 5 s), so
+    # the ceiling is the new count plus 15 %, and the budget is the bench's.
+    GOING_FURTHER: {"qp_solves": 8_400, "figures": 5},
 }
 
 
