@@ -43,16 +43,28 @@ box = sandbox.Sandbox(enabled=sandboxed)
 heard = []
 
 
+conversation = grade.Conversation()
+
+
 def talk():
     os.close(theirs)     # the runner's end: only the runner holds it now
+    try:
+        # The grader's first call imports the submission, whose code then
+        # runs (and leaves its process behind, or hangs).
+        if conversation.open():
+            conversation.call("import")
+            conversation.call("end")
+    finally:
+        conversation.close()
     with os.fdopen(ours, "rb") as pipe:
         heard.append(pipe.read().decode())
 
 
-request = grade.requests(grade.draw_inputs(1))["model"]
+fds = conversation.runner_fds()
 started = time.monotonic()
-outcome = box.run(request, submission, work / "run", time_limit=time_limit,
-                  pass_fds=(theirs,), talk=talk)
+outcome = box.run(dict(kind="model", **fds), submission, work / "run", time_limit=time_limit,
+                  pass_fds=(theirs, *fds.values()), talk=talk)
+conversation.close()
 alive_at_return = processes_with(mark)
 # What is left of the run would write meanwhile: wait a second, or while it
 # lives and has not written (unisolated, it does; a guard of 60 s, under load).
