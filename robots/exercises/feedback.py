@@ -83,6 +83,20 @@ def array(value, name, shape=None, hint="", max_entries=MAX_ENTRIES):
     return result
 
 
+def one_row(W_row, w_entry, n, hint=""):
+    """One constraint row and its bound, as the checks read them: W_row of n
+    entries (shape (n,) or (1, n)) and w_entry one number; or BadInput."""
+    W_row = array(W_row, "W_row")
+    if W_row.shape not in ((n,), (1, n)):
+        raise BadInput(f"W_row must hold n = {n} entries (shape ({n},) or (1, {n})); yours "
+                       f"has shape {W_row.shape}{hint}.")
+    w_entry = array(w_entry, "w_entry")
+    if w_entry.size != 1:
+        raise BadInput(f"w_entry is one number (the row's bound); yours has shape "
+                       f"{w_entry.shape}.")
+    return W_row.reshape(-1), float(w_entry.reshape(-1)[0])
+
+
 def shape_of(value):
     """np.shape(value), or None when numpy cannot even look at it."""
     try:

@@ -7,7 +7,7 @@ import numpy as np
 
 from robots.exercises import rows
 from robots.exercises.feedback import (CORRECT, NOT_YET, BadInput, answered, array, close,
-                                       first_difference, number, verdict)
+                                       first_difference, number, one_row, verdict)
 from robots.exercises.registry import LESSON, exercise
 
 
@@ -184,16 +184,7 @@ def diagnose_shaft_keep_out(W_row, w_entry, robot, q, point, safe_distance, eta_
     r, eta_d = number(safe_distance, "safe_distance"), number(eta_d, "eta_d")
     W_ref, w_ref, D = shaft_keep_out_row(robot, q, point, r, eta_d)
     n = len(W_ref)
-    W_row = array(W_row, "W_row")
-    if W_row.shape not in ((n,), (1, n)):
-        raise BadInput(f"W_row must hold n = {n} entries (shape ({n},) or (1, {n})); yours "
-                       f"has shape {W_row.shape}: the distance Jacobian is 1 x n.")
-    W_row = W_row.reshape(-1)
-    w_entry = array(w_entry, "w_entry")
-    if w_entry.size != 1:
-        raise BadInput(f"w_entry is one number (the row's bound); yours has shape "
-                       f"{w_entry.shape}.")
-    w_entry = float(w_entry.reshape(-1)[0])
+    W_row, w_entry = one_row(W_row, w_entry, n, ": the distance Jacobian is 1 x n")
     # A positive factor on both sides is the same constraint: take it out.
     norm_ref = W_ref @ W_ref
     factor = (W_row @ W_ref) / norm_ref if norm_ref > 0 else 0.0

@@ -8,7 +8,8 @@ from dqrobotics.utils import DQ_Geometry
 
 from robots.exercises import rows
 from robots.exercises.feedback import (CORRECT, NOT_YET, BadInput, NotAnswered, answered,
-                                       array, close, first_difference, number, shape_of,
+                                       array, close, first_difference, number, one_row,
+                                       shape_of,
                                        verdict)
 from robots.exercises.registry import LESSON, exercise
 from robots.seven_dof_planar import SevenDofPlanarRobotDH
@@ -108,15 +109,7 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d, d_safe=0.0
         raise BadInput(f"W_row has {frame + 1} entries: pose_jacobian(q, {frame}) has "
                        f"{frame + 1} columns, one per joint that moves the frame. Pad it "
                        f"with zeros to n = {n} columns, so the row multiplies all of qdot.")
-    if W_row.shape not in ((n,), (1, n)):
-        raise BadInput(f"W_row must hold n = {n} entries (shape ({n},) or (1, {n})); "
-                       f"yours has shape {W_row.shape}.")
-    W_row = W_row.reshape(-1)
-    w_entry = array(w_entry, "w_entry")
-    if w_entry.size != 1:
-        raise BadInput(f"w_entry is one number (the row's bound); yours has shape "
-                       f"{w_entry.shape}.")
-    w_entry = float(w_entry.reshape(-1)[0])
+    W_row, w_entry = one_row(W_row, w_entry, n)
 
     # A positive factor on both sides is the same constraint: take it out
     # (its size only, when the row is along -W_ref: the sign is a mistake).
