@@ -7,7 +7,13 @@ HTML book.
   moves, in order, to a section "Solutions" at the chapter's end; its title
   still names and links its exercise.
 
-Only the LaTeX builder runs this (a post-transform on the assembled
+- **One bibliography.** Each notebook's page lists the works it cites at its
+  end, and the landing page lists them all; in one document that would
+  print every work several times. The PDF keeps one copy of each entry, in
+  the one bibliography LaTeX prints at the end, and drops the lists' own
+  sections (their entries are all there).
+
+Only the LaTeX builder runs these (post-transforms on the assembled
 document), so the HTML book and the doctrees it caches are untouched.
 """
 from docutils import nodes
@@ -58,6 +64,46 @@ class SolutionsAtTheEnd(SphinxPostTransform):
             home += section
 
 
+class OneBibliography(SphinxPostTransform):
+    # After sphinx-jupyterbook-latex's restructuring (700), before Sphinx
+    # gathers every citation into the bibliography at the end (750).
+    default_priority = 745
+    builders = ("latex",)
+
+    def run(self, **kwargs):
+        repair_parents(self.document)
+        kept, lists = {}, []
+        for citation in list(self.document.findall(nodes.citation)):
+            if citation.parent not in lists:
+                lists.append(citation.parent)     # a page's list (a container)
+            label = citation[0].astext()
+            if label not in kept:
+                kept[label] = citation
+        for found in lists:
+            self._drop_list(found)
+        for citation in kept.values():
+            self.document += citation
+
+    @staticmethod
+    def _drop_list(found):
+        """A page's reference list goes, with its heading: a section of its
+        own, or, on the landing page (whose sections sphinx-jupyterbook-latex
+        flattened), the heading and the sentence before it."""
+        parent = found.parent
+        if isinstance(parent, nodes.section) and all(
+                child is found or isinstance(child, nodes.title) for child in parent.children):
+            parent.parent.remove(parent)
+            return
+        index = parent.index(found)
+        parent.remove(found)
+        before = parent.children[max(0, index - 2):index]
+        if (len(before) == 2 and isinstance(before[1], nodes.paragraph)
+                and type(before[0]).__name__ == "RootHeader"):
+            parent.remove(before[1])
+            parent.remove(before[0])
+
+
 def setup(app):
     app.add_post_transform(SolutionsAtTheEnd)
+    app.add_post_transform(OneBibliography)
     return {"parallel_read_safe": True, "parallel_write_safe": True}

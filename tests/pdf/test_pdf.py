@@ -169,11 +169,13 @@ def test_every_replay_is_a_strip_of_keyframes_with_its_live_address():
 
 def test_one_bibliography():
     text = pdf_text()
-    # Each entry is listed once: one bibliography, not one per page.
-    entries = re.findall(r"^\s*\[AM21\]\s+Bruno", text, re.M)
-    assert len(entries) == 1, f"the entry [AM21] is listed {len(entries)} times"
+    # Each entry is listed once: one bibliography at the end, not one per page
+    # (the HTML pages keep their own lists; book/_ext/pdf_book.py).
+    entries = re.findall(r"^\s*\[Adorno and Marinho, 2021\]\s+Bruno", text, re.M)
+    assert len(entries) == 1, f"the entry Adorno and Marinho, 2021 is listed {len(entries)} times"
     assert len(re.findall(r"^Bibliography\s+\d+\s*$", text, re.M)) == 1, \
         "the contents should list one Bibliography"
+    assert not re.search(r"^\s*References\s*$", text, re.M), "an empty References section"
 
 
 def test_the_figures_are_vector_only_the_strips_and_their_codes_are_images():
