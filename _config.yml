@@ -84,6 +84,9 @@ sphinx:
       # The notebooks number their own sections ("3. Quadratic optimization"):
       # LaTeX numbers the chapters only, so no section reads "1.4 3. ...".
       preamble: \setcounter{secnumdepth}{0}
+      # Chapters start on the next page, not the next right-hand one: no
+      # blank pages in a PDF read on a screen or printed two-sided.
+      extraclassoptions: openany
     # Citations in the text as the reader copies write them: (Marinho et al.,
     # 2019, Eq. 3), in round brackets (book/_ext/reader_copies.py defines it).
     bibtex_reference_style: dq8_author_year_round

@@ -688,7 +688,9 @@ def _soften_rows(result, n):
         raise BadInput("gf15_rows must return four things: return W_soft, w_soft, W_hard, "
                        "w_hard (an empty soft or hard part is np.zeros((0, n)), np.zeros(0)).")
     names = ("W_soft", "w_soft", "W_hard", "w_hard")
-    W_soft, w_soft, W_hard, w_hard = (array(part, name) for part, name in zip(result, names))
+    # Read up to a generous size here: the row count gets its own message below.
+    W_soft, w_soft, W_hard, w_hard = (array(part, name, max_entries=100_000)
+                                      for part, name in zip(result, names))
     for W, w, which in ((W_soft, w_soft, "soft"), (W_hard, w_hard, "hard")):
         if W.size == 0 and w.size == 0:
             continue

@@ -1167,6 +1167,9 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         "the grader's own targets: part 1 " + ", ".join(map(metres, inputs.plane_targets))
         + "; part 2 " + ", ".join(map(metres, inputs.sphere_targets)))
     slots = slots or threading.BoundedSemaphore(jobs)
+    box = sandbox.Sandbox(enabled=sandboxed)
+    # Which isolation (sandbox.py's mode and sentence), in every report.
+    report["isolation"] = {"mode": box.mode, "description": box.description}
     with tempfile.TemporaryDirectory(prefix="dq8-grade-") as scratch:
         scratch = Path(scratch)
         try:
@@ -1178,12 +1181,6 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         missing = [file.path for file in manifest.FILES if not (intake.folder / file.path).is_file()]
         if missing:
             report["notes"].append(f"missing files: {', '.join(missing)}")
-        box = sandbox.Sandbox(enabled=sandboxed)
-        # Which isolation (sandbox.py's mode and sentence), in every report.
-        report["isolation"] = {
-            "mode": getattr(box, "mode", "bubblewrap" if sandboxed else "none"),
-            "description": getattr(box, "description", "each run in a bubblewrap sandbox"
-                                   if sandboxed else "no isolation (--no-sandbox)")}
 
         def one(kind):
             copy = scratch / kind / "submission"

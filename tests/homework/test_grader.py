@@ -199,7 +199,10 @@ def test_the_lessons_gains_fail_on_the_motion_and_the_report_names_no_range(tmp_
     report = graded(folder)
     assert failed(report) == criteria("cube_ends", "sphere_targets")
     text = grade.format_report(report)
-    assert "range" not in text and "3 to 4" not in text and "0.005" not in text, text
+    assert "stated range" not in text, text
+    for name in ("GAIN_RANGE", "DAMPING_RANGE", "VFI_GAIN_RANGE"):
+        low, high = getattr(tolerances, name)
+        assert f"{low:g} to {high:g}" not in text, (name, text)
 
 
 def test_untouched_starter_fails_every_criterion_clearly(starter_report):
@@ -389,18 +392,19 @@ def test_bad_usage_fails_cleanly(arguments, message):
     assert message in result.stderr and "Traceback" not in result.stderr
 
 
-def test_without_bubblewrap_the_grader_refuses_to_start(tmp_path):
-    """Sandboxing is the default: with no bwrap it says so and what to do,
-    and grades nothing unless --no-sandbox is given."""
+def test_without_bubblewrap_the_grader_isolates_by_user_and_says_so(tmp_path):
+    """Isolation is the default: with no bwrap (as on Gradescope's Docker),
+    as root, each run is a fresh unprivileged user, and the report says so;
+    grading with no isolation at all takes the explicit --no-sandbox."""
     command = [sys.executable, "-m", "robots.homework.grade", str(tmp_path),
                "--out", str(tmp_path / "out")]
     environment = {"PATH": "/usr/bin:/bin", "DQ8_BWRAP": str(tmp_path / "no-bwrap")}
-    result = subprocess.run(command, capture_output=True, text=True, timeout=60,
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120,
                             cwd=ROOT, env=environment)
-    assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert "the grader runs every submission in a sandbox, but no bubblewrap at" in result.stderr
-    assert "apt-get install bubblewrap" in result.stderr and "--no-sandbox" in result.stderr
-    assert not (tmp_path / "out").exists()
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    assert "isolation: no namespaces on this machine: each run as a fresh unprivileged user" \
+        in " ".join(result.stdout.split()), result.stdout
+    assert "WITHOUT the sandbox" not in result.stderr
     result = subprocess.run(command + ["--no-sandbox"], capture_output=True, text=True,
                             timeout=60, cwd=ROOT, env=environment)
     assert result.returncode == 0, result.stderr
@@ -489,15 +493,17 @@ def test_figures_show_the_graders_curves_whatever_draws_them():
 
 
 def test_a_run_that_does_not_move_earns_nothing_on_motion():
-    """A run frozen at q(0): every motion criterion fails with the reason,
-    whatever else it would have passed (it never leaves the cube)."""
+    """A run frozen at q(0): every motion criterion fails. One it would have
+    passed (it never leaves the cube) fails with that reason; one that fails
+    on its own (its segments miss) says so."""
     q = np.tile(grade.hw.INITIAL_Q, (grade.hw.SAMPLES, 1))
     run = fake_run("plane", {"simulate": {"ok": True, "values": q},
                              "hidden": {"ok": True, "values": q}})
     inputs = grade.draw_inputs(1)
-    for check in (grade.check_cube, grade.check_cube_ends):
-        passed, reason = check(run, inputs)
-        assert not passed and "the tip does not approach its targets" in reason
+    passed, reason = grade.check_cube(run, inputs)
+    assert not passed and "the tip does not approach its targets" in reason
+    passed, reason = grade.check_cube_ends(run, inputs)
+    assert not passed and "miss" in reason
     passed, reason = grade.check_smooth([run])
     assert not passed and "does not approach" in reason
 
