@@ -18,8 +18,11 @@
     check();
   });
 
+  // Each batch typeset tells the page (dq8.js marks the display equations
+  // that scroll sideways as keyboard stops).
   function typeset(nodes) {
-    done = done.then(started).then(() => MathJax.typesetPromise(nodes));
+    done = done.then(started).then(() => MathJax.typesetPromise(nodes))
+      .then(() => document.dispatchEvent(new Event("dq8-math-typeset")));
     return done;
   }
 

@@ -19,4 +19,8 @@
     if (typeset) typeset.then(() => document.fonts.ready).then(markScrollingEquations);
   });
   window.addEventListener("resize", markScrollingEquations);
+  // The math is typeset as it comes near the view (dq8-lazy-math.js): mark
+  // each batch as it is drawn.
+  document.addEventListener("dq8-math-typeset",
+    () => document.fonts.ready.then(markScrollingEquations));
 })();

@@ -152,7 +152,10 @@ class Input {
   zoom(factor) {
     const camera = this.scene.camera;
     if (camera.isOrthographicCamera) camera.zoom *= factor;
-    else camera.position.copy(this.orbit.target).addScaledVector(this.offset(), 1 / factor);
+    else {
+      const offset = this.offset();       // before the camera moves
+      camera.position.copy(this.orbit.target).addScaledVector(offset, 1 / factor);
+    }
     camera.updateProjectionMatrix();
   }
 

@@ -797,8 +797,13 @@ _TABLE_WORDS_JS = r"""
         const range = document.createRange();
         range.setStart(node, word.index);
         range.setEnd(node, word.index + word[0].length);
-        const lines = new Set([...range.getClientRects()].filter(r => r.width > 0).map(r => Math.round(r.top)));
-        if (lines.size > 1) problems.push(`"${word[0]}" is split over ${lines.size} lines`);
+        const rects = [...range.getClientRects()].filter(r => r.width > 0);
+        const lines = new Set(rects.map(r => Math.round(r.top)));
+        // A word wider than its cell's line may break (nothing else fits it).
+        const cell = node.parentElement.closest('td, th') || table;
+        const width = rects.reduce((sum, r) => sum + r.width, 0);
+        if (lines.size > 1 && width <= cell.clientWidth)
+          problems.push(`"${word[0]}" is split over ${lines.size} lines`);
       }
     }
   }

@@ -5,8 +5,6 @@ A Chromium started with its 3D APIs disabled has no WebGL at all: every
 replay of every page with replays must then say so, show its strip, and load
 its image. On a normal page printed (print media emulated), the strips show
 and the players' views and controls are hidden. Waits are on conditions."""
-import os
-
 import pytest
 
 from book_pages import CHROMIUM, CHROMIUM_ARGS, LAPTOP, PAGES, Tab
@@ -18,18 +16,16 @@ REPLAY_PAGES = [file for file in PAGES if (HTML / f"{file}.html").is_file()
 
 
 @pytest.fixture(scope="module")
-def browser_without_webgl():
-    from playwright.sync_api import sync_playwright
-    if not os.access(CHROMIUM, os.X_OK):
-        pytest.fail(f"No Chromium at {CHROMIUM}")
-    with sync_playwright() as playwright:
-        chromium = playwright.chromium.launch(
-            executable_path=CHROMIUM, headless=True,
-            args=CHROMIUM_ARGS + ["--disable-3d-apis", "--disable-webgl"])
-        try:
-            yield chromium
-        finally:
-            chromium.close()
+def browser_without_webgl(browser):
+    """A second Chromium with its 3D APIs off, from the same Playwright as
+    the ``browser`` fixture (one Playwright per thread)."""
+    chromium = browser.browser_type.launch(
+        executable_path=CHROMIUM, headless=True,
+        args=CHROMIUM_ARGS + ["--disable-3d-apis", "--disable-webgl"])
+    try:
+        yield chromium
+    finally:
+        chromium.close()
 
 
 STRIPS = """() => [...document.querySelectorAll('div.dq8-replay')].map((replay) => {
