@@ -986,8 +986,9 @@ def _play_in_jupyterlab(browser, base, token):
         tab.page = page
 
         def theme(name, light):
-            page.evaluate("(name) => window.jupyterapp.commands.execute('apputils:change-theme', "
-                          "{theme: name})", name)
+            # JupyterLab follows the browser's colour scheme (its adaptive
+            # theme, as the course ships it): the scheme changes the theme.
+            page.emulate_media(color_scheme="light" if light == "true" else "dark")
             page.wait_for_function(f"() => document.body.dataset.jpThemeLight === '{light}'",
                                    timeout=60_000)
             palette = "light" if light == "true" else "dark"   # the replays follow it
