@@ -700,6 +700,14 @@ def approach_problem(kind, q, targets):
     return None
 
 
+def homework_run(part_run):
+    """The grader's run of a part on the homework's own targets: (q, None),
+    or (q or None, why) when it failed or does not approach its targets."""
+    q, why = trajectory(part_run, "simulate", "the homework's targets")
+    homework = hw.PLANE_TARGETS if part_run.kind == "plane" else hw.SPHERE_TARGETS
+    return q, why or approach_problem(part_run.kind, q, homework)
+
+
 def both_runs(part_run, inputs_targets, judge):
     """Judge a part on the homework's targets and on the grader's:
     ``judge(q, targets) -> (passed, text)``."""
@@ -1070,9 +1078,7 @@ def check_figures(part_runs):
             problems.append(f"{part.label}: " + (why if why.startswith("not run:") else
                             f"python {part.script} --figures DIR failed: {why}"))
             continue
-        q, why = trajectory(part_run, "simulate", "the homework's targets")
-        homework = hw.PLANE_TARGETS if part_run.kind == "plane" else hw.SPHERE_TARGETS
-        why = why or approach_problem(part_run.kind, q, homework)
+        q, why = homework_run(part_run)
         if why:
             problems.append(f"{part.label}: the figures are not judged: {why}")
             continue
@@ -1109,9 +1115,7 @@ def check_smooth(part_runs):
               "sphere": tolerances.MAX_VELOCITY_STEP_SPHERE}
     for part_run in part_runs:
         label, limit = manifest.PARTS[part_run.kind].label, limits[part_run.kind]
-        q, why = trajectory(part_run, "simulate", "the homework's targets")
-        homework = hw.PLANE_TARGETS if part_run.kind == "plane" else hw.SPHERE_TARGETS
-        why = why or approach_problem(part_run.kind, q, homework)
+        q, why = homework_run(part_run)
         if why:
             problems.append(f"{label}: {why}")
             continue
