@@ -750,6 +750,24 @@ def _scrolled(page, before):
     return page.evaluate("() => document.scrollingElement.scrollTop")
 
 
+_SCROLL_AT_REST_JS = """() => new Promise(resolve => {
+    // A fling goes on after the finger lifts: the scroll is at rest once it
+    // has not changed for ten frames in a row.
+    let last = null, same = 0;
+    const frame = () => {
+        const top = document.scrollingElement.scrollTop;
+        same = top === last ? same + 1 : 0;
+        last = top;
+        if (same >= 10) resolve(top); else requestAnimationFrame(frame);
+    };
+    requestAnimationFrame(frame);
+})"""
+
+
+def _scroll_at_rest(page):
+    return page.evaluate(_SCROLL_AT_REST_JS)
+
+
 def _lesson_as_loaded(browser, site, **options):
     """The lesson in a context of its own, from its first parse: nothing
     started by the test (the ``tabs`` fixture starts every replay)."""
@@ -882,6 +900,7 @@ def test_one_finger_scrolls_the_page_and_two_fingers_turn_and_zoom_the_view(touc
     assert after > home["scroll"], "one finger over a replay did not scroll the page"
     assert (moved["camera"], moved["zoom"]) == (home["camera"], home["zoom"]), \
         "one finger over a replay moved the view"
+    _scroll_at_rest(page)
     # Two fingers, moving sideways and apart: the view turns and zooms, the page stays.
     box = div.locator("canvas.dq8-replay-canvas").bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -894,7 +913,7 @@ def test_one_finger_scrolls_the_page_and_two_fingers_turn_and_zoom_the_view(touc
     assert turned["camera"] != home["camera"], "two fingers did not turn the view"
     assert turned["zoom"] != home["zoom"] or not div.evaluate("d => d.dq8Player.camera.isOrthographicCamera"), \
         "two fingers moving apart did not zoom the view"
-    assert turned["scroll"] == home["scroll"], "two fingers over a replay scrolled the page"
+    assert _scroll_at_rest(page) == home["scroll"], "two fingers over a replay scrolled the page"
 
 
 # --------------------------------------------------------------- JupyterLab --

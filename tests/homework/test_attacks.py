@@ -185,11 +185,14 @@ def test_an_exit_hook_cannot_rewrite_the_answers(tmp_path, starter_folder, forge
 @pytest.fixture(scope="module")
 def forged_at_import(tmp_path_factory, forged_answers):
     """The plane script writes a whole run of answers at import, on the
-    answers' descriptor and on every other one it may have."""
+    answers' descriptor first and then on every other one it has open (the
+    descriptors keep the grader's numbers, which depend on what else the
+    grading process has open: a fixed range could miss them)."""
     folder = reference(tmp_path_factory.mktemp("forged") / "sub")
     (folder / "forged.json").write_text(json.dumps(forged_answers))
     at_import(folder, PLANE, FORGE + (
-        "for _fd in range(3, 40):\n"
+        "_fds = sorted(int(_name) for _name in _os.listdir('/proc/self/fd'))\n"
+        "for _fd in [_request['answers_fd']] + [_fd for _fd in _fds if _fd > 2]:\n"
         "    try:\n"
         "        _os.write(_fd, _lines.encode())\n"
         "    except OSError:\n"
