@@ -73,7 +73,9 @@ def processes_with(mark):
 def lingering(fd, target, mark):
     """A submission's robots/__init__.py that, at import, leaves a process
     behind, in a session of its own, that says so on the pipe ``fd`` and
-    then keeps writing into ``target`` (the results) for a minute."""
+    then keeps writing into ``target`` (the results) for a minute. Like a
+    daemon, it lets go of every descriptor it inherited, so that nothing
+    waiting on the run's pipes waits for it."""
     return f'''
 import os
 said, ready = os.pipe()
@@ -81,8 +83,11 @@ if os.fork() == 0:
     os.setsid()
     if os.fork() == 0:
         os.write({fd}, b"left behind as uid %d\\n" % os.getuid())
-        os.close({fd})
         os.write(ready, b"x")
+        nothing = os.open("/dev/null", os.O_RDWR)
+        for standard in (0, 1, 2):
+            os.dup2(nothing, standard)
+        os.closerange(3, 65536)
         os.execv("/bin/sh", ["sh", "-c", "i=0; while [ $i -lt 1200 ]; do "
                  "echo tampered > {target} 2>/dev/null; i=$((i+1)); sleep 0.05; "
                  "done # {mark}"])

@@ -195,12 +195,10 @@ def test_a_process_left_behind_is_dead_before_the_run_returns(machine):
     assert report["target"] == "graded\n"
 
 
-@pytest.mark.xfail(strict=True, reason="known: since the runner answers the grader's calls "
-                   "(issue 22), this control's unisolated lingering process no longer outlives "
-                   "the run here; the protections above are tested, this demonstration is owed")
 def test_without_the_sandbox_the_same_process_rewrites_the_results():
     """The attack of the test above is real: unisolated, it outlives the run
-    (its own session escapes the kill of the run's process group)."""
+    (its own session escapes the kill of the run's process group, and it
+    holds none of the run's pipes) and rewrites the results."""
     report = run_one("bubblewrap", sandboxed=False)
     try:
         assert report["mode"] == "none"
