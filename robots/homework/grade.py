@@ -183,12 +183,52 @@ def sandboxed_run(box, kind, submission, folder, time_limit, inputs, errors=None
             conversation.close()     # the run sees EOF and ends
 
     fds = conversation.runner_fds()
+    request = dict(kind=kind, font_list=font_list(box, time_limit), **fds)
     try:
-        outcome = box.run(dict(kind=kind, **fds), submission, folder, time_limit,
+        outcome = box.run(request, submission, folder, time_limit,
                           pass_fds=tuple(fds.values()), talk=talk)
     finally:
         conversation.close()
     return Run(kind, outcome, box.limits, time_limit, results, conversation, submission_path)
+
+
+#: isolation mode -> matplotlib's font list as a run of that mode sees the
+#: fonts, built once per process by a run of its own and given to every run
+#: (runner.seed_font_list): each run scanned the fonts again otherwise, 4.5 s
+#: of its time limit here (Gradescope's half a CPU: twice that).
+_font_lists, _font_lock = {}, threading.Lock()
+
+
+def font_list(box, time_limit):
+    """The font list for the runs of ``box``, or None (each run builds its own)."""
+    with _font_lock:
+        if box.mode not in _font_lists:
+            with tempfile.TemporaryDirectory(prefix="dq8-grade-fonts-") as folder:
+                _font_lists[box.mode] = _built_font_list(box, Path(folder), time_limit)
+        return _font_lists[box.mode]
+
+
+def _built_font_list(box, folder, time_limit):
+    (folder / "submission").mkdir()
+    conversation = Conversation()
+
+    def talk():
+        try:
+            conversation.open()
+        finally:
+            conversation.close()
+
+    fds = conversation.runner_fds()
+    try:
+        box.run(dict(kind="fonts", **fds), folder / "submission", folder / "run", time_limit,
+                pass_fds=tuple(fds.values()), talk=talk)
+    finally:
+        conversation.close()
+    found = (conversation.first or {}).get("values")
+    if isinstance(found, dict) and isinstance(found.get("name"), str) \
+            and isinstance(found.get("text"), str):
+        return found
+    return None
 
 
 def public_inputs():
@@ -252,6 +292,11 @@ class Conversation:
         self.calls_read, self.calls_write = os.pipe()
         self.answers_read, self.answers_write = os.pipe()
         self.number, self.strays, self.runner_error = 0, 0, None
+        #: the call whose answer is awaited ("start": the runner's first
+        #: line), None when none is: what a time limit interrupted
+        self.awaited = "start"
+        self.first = None       #: the runner's first line ("ready")
+        self.ended = False      #: the answers' pipe has closed: the run is over
         self.calls = self.answers = None
         self.closed = False
 
@@ -264,7 +309,10 @@ class Conversation:
         self._close_runner_ends()
         self.calls = os.fdopen(self.calls_write, "wb", buffering=0)
         self.answers = os.fdopen(self.answers_read, "rb")
-        return self.receive(0) is not None
+        self.first = self.receive(0)
+        started = self.first is not None
+        self.awaited = None if started else "start"
+        return started
 
     def _close_runner_ends(self):
         for fd in (self.calls_read, self.answers_write):
@@ -291,6 +339,12 @@ class Conversation:
 
     def receive(self, number):
         """The answer numbered ``number``, or None when the run has ended."""
+        record = self._receive(number)
+        if record is None:
+            self.ended = True
+        return record
+
+    def _receive(self, number):
         while True:
             try:
                 line = self.answers.readline(MAX_ANSWER + 1)
@@ -320,13 +374,20 @@ class Conversation:
 
     def call(self, name, **args):
         """The runner's answer to ``name(**args)``, or None if the run ended."""
+        if self.ended:          # the run is over: nothing answers, nothing to ask
+            return None
         self.number += 1
+        self.awaited = name
         line = json.dumps({"id": self.number, "call": name, "args": args}) + "\n"
         try:
             self.calls.write(line.encode())
         except OSError:         # BrokenPipeError: the run has ended
+            self.ended = True
             return None
-        return self.receive(self.number)
+        record = self.receive(self.number)
+        if record is not None:
+            self.awaited = None
+        return record
 
 
 def numbers(values, shape, what):
@@ -529,6 +590,20 @@ def talk_part(kind, conversation, results, inputs):
     conversation.call("end")
 
 
+#: Where a run was when its time was up: the call whose answer the grader awaited.
+AWAITED = {"start": "before its runner started",
+           "import": "while its files were imported",
+           "parameters": "while DEFAULTS was read",
+           "planes": "in cube_planes()",
+           "rows": "while its rows were computed at the grader's configurations",
+           "loop": "while its control loop was set up",
+           "kinematics": "in VS050RobotDH.kinematics()",
+           "fkm": "in fkm at the grader's configurations",
+           "frames": "in the frames at the grader's configurations",
+           "steps": "in a step of the control loop",
+           "figures": "while its script drew the figures",
+           "end": "after it was asked to end (something of it went on)"}
+
 TAMPERED = ("its answers were written to by something other than the grader's "
             "runner (lines that answer no call): this run is not graded")
 
@@ -543,6 +618,7 @@ class Run:
         self.time_limit = time_limit
         self.steps, self.problem = results, None
         self.strays = conversation.strays
+        self.awaited = conversation.awaited
         self._replace = submission_path
         if outcome.start_error:
             self.problem = outcome.start_error
@@ -560,8 +636,9 @@ class Run:
         """Why the run ended before a step it did not record."""
         outcome = self.outcome
         if outcome.timed_out:
-            why = (f"the run was stopped at the time limit of {self.time_limit:g} s (an "
-                   f"endless loop, or a run far slower than the task needs)")
+            where = f" {AWAITED.get(self.awaited, self.awaited)}" if self.awaited else ""
+            why = (f"the run was stopped at the time limit of {self.time_limit:g} s{where} "
+                   f"(an endless loop, or a run far slower than the task needs)")
             if outcome.processes_at_end >= self.limits.processes - 1:
                 why += (f"; {outcome.processes_at_end} processes were running, at "
                         f"{self.limits.words('processes')}")

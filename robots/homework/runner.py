@@ -32,6 +32,7 @@ import importlib
 import importlib.util
 import json
 import os
+import re
 import resource
 import runpy
 import signal
@@ -335,14 +336,44 @@ def main():
         os._exit(70)
 
 
+#: matplotlib's font list in its MPLCONFIGDIR (its name holds its version).
+FONT_LIST = re.compile(r"fontlist-v[0-9.]+\.json")
+
+
+def built_font_list():
+    """The font list matplotlib builds on its first import, as
+    {"name", "text"}: a run of kind "fonts" answers only this."""
+    import matplotlib.font_manager  # noqa: F401 - building the list is its import
+    folder = os.environ["MPLCONFIGDIR"]
+    names = [name for name in os.listdir(folder) if FONT_LIST.fullmatch(name)]
+    if len(names) != 1:
+        return None
+    return {"name": names[0], "text": (Path(folder) / names[0]).read_text()}
+
+
+def seed_font_list(found):
+    """Give matplotlib the grader's font list, so that this run does not scan
+    the machine's fonts again (4.5 s here, for 284 fonts); a list that does
+    not fit is rebuilt by matplotlib, as without one."""
+    if not isinstance(found, dict) or not FONT_LIST.fullmatch(str(found.get("name"))):
+        return
+    folder = Path(os.environ["MPLCONFIGDIR"])
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / found["name"]).write_text(str(found.get("text", "")))
+
+
 def run(request, channel):
     apply_limits(request["limits"])
     if request.get("uid") is not None:
         drop_privileges(request["uid"])
-    manifest = load_manifest()
-    submission = Path(request["submission"]).resolve()
     os.makedirs(request["figures"], exist_ok=True)
     os.chdir(request["workdir"])
+    if request["kind"] == "fonts":
+        channel.send(0, values=built_font_list())
+        os._exit(0)
+    seed_font_list(request.get("font_list"))
+    manifest = load_manifest()
+    submission = Path(request["submission"]).resolve()
     sys.path.insert(0, str(submission))
     part = None
     if request["kind"] != "model":

@@ -10,6 +10,7 @@ import importlib.util
 import json
 import os
 import py_compile
+import re
 import shutil
 import signal
 import subprocess
@@ -421,6 +422,9 @@ def test_a_big_file_is_stopped_at_the_file_size_limit(tmp_path):
 #: The fork bomb's time limit [s]: every run of that grading waits it out, so
 #: it is short; a quiet machine grades the other two runs well within it.
 BOMB_TIME_LIMIT = 60
+#: The time limit of a run that loops for ever where it is called: the
+#: other runs of the grading need less than this on a loaded machine.
+LOOP_TIME_LIMIT = 30
 
 
 def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
@@ -444,11 +448,30 @@ def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
         why = reasons(report)[number]
         assert f"the time limit of {BOMB_TIME_LIMIT} s" in why and "process limit" not in why, why
     limit = grade.sandbox.Limits().processes
-    assert (f"the run was stopped at the time limit of {BOMB_TIME_LIMIT} s (an endless loop, or a run "
-            f"far slower than the task needs); {limit} processes were running, at the "
-            f"process limit ({limit} processes and threads at a time)") in (
-        reason_of(report, "sphere"))
+    # Where the run was is the call the grader awaited: the import, or (when a
+    # forked copy answered it) the end, which the copies never reach.
+    assert re.search(
+        rf"the run was stopped at the time limit of {BOMB_TIME_LIMIT} s (while its files were "
+        rf"imported|after it was asked to end \(something of it went on\)) \(an endless loop, "
+        rf"or a run far slower than the task needs\); {limit} processes were running, at the "
+        rf"process limit \({limit} processes and threads at a time\)",
+        reason_of(report, "sphere")), reason_of(report, "sphere")
     assert report["runs"]["sphere"]["timed_out"]
+
+
+def test_a_run_stopped_at_the_time_limit_says_where_it_was(tmp_path):
+    """An endless loop in the sphere's constraint: the report names the call
+    it never answered (its rows), so the student knows where to look."""
+    folder = seed(reference(tmp_path / "sub"), SPHERE,
+                  "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, radius=SPHERE_RADIUS):\n",
+                  "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, radius=SPHERE_RADIUS):\n"
+                  "    while True:\n        pass\n")
+    report = graded(folder, time_limit=LOOP_TIME_LIMIT)
+    assert report["runs"]["sphere"]["timed_out"]
+    assert reason_of(report, "sphere_row") == (
+        f"sphere_constraint(robot, vfi_gain, centre, radius) failed: the run was stopped at "
+        f"the time limit of {LOOP_TIME_LIMIT} s while its rows were computed at the grader's "
+        f"configurations (an endless loop, or a run far slower than the task needs)")
 
 
 def test_the_grader_and_other_processes_cannot_be_signalled(tmp_path):
@@ -496,3 +519,32 @@ def test_a_classmates_files_are_out_of_reach_and_students_run_at_once(tmp_path, 
                     for run in report["runs"].values()] for name, report in reports.items()}
     assert any(a0 < b1 and b0 < a1 for a0, a1 in spans["alice"] for b0, b1 in spans["bob"]), spans
     assert (out / "alice.json").is_file() and (out / "bob.json").is_file()
+
+
+# ------------------------------------------------ the runs' fonts --
+
+MATPLOTLIB_REBUILT = "generated new fontManager"     # matplotlib's log line when it scans the fonts
+LOG_FONTS = ("import logging as _logging\n"
+             "_logging.basicConfig(level=_logging.INFO)\n"
+             "_logging.getLogger('matplotlib.font_manager').info('its log is on')\n"
+             "import matplotlib.font_manager as _font_manager\n")
+
+
+def test_without_a_font_list_matplotlib_scans_the_fonts_and_logs_it(tmp_path):
+    """The control of the test below: in an empty MPLCONFIGDIR matplotlib
+    scans the machine's fonts (seconds) and logs the line the test looks for."""
+    found = subprocess.run([sys.executable, "-c", LOG_FONTS], capture_output=True, text=True,
+                           env={"MPLCONFIGDIR": str(tmp_path), "PATH": "/usr/bin:/bin"})
+    assert MATPLOTLIB_REBUILT in found.stderr, found.stderr
+
+
+def test_every_run_is_given_the_font_list_and_does_not_scan_the_fonts(tmp_path):
+    """The grader builds matplotlib's font list once, in a run of its own,
+    and gives it to every run: the sphere run's matplotlib, imported by the
+    submission, finds its fonts without a scan, and the run passes."""
+    folder = at_import(reference(tmp_path / "sub"), SPHERE, LOG_FONTS)
+    report = graded(folder)
+    assert failed(report) == set(), grade.format_report(report)
+    stderr = report["runs"]["sphere"]["stderr_tail"]
+    assert "INFO:matplotlib.font_manager:its log is on" in stderr, stderr
+    assert MATPLOTLIB_REBUILT not in stderr, stderr
