@@ -478,7 +478,12 @@ def load_figures(html_root):
             r = page.evaluate("""() => ({...dq8Load, load: performance.getEntriesByType('navigation')[0].loadEventEnd})""")
             tasks = [d for start, d in r["tasks"] if start < interactive]
             load = Path("/proc/loadavg").read_text().split()[0]
-            first = f"first replay interactive at {interactive / 1000:.1f} s, " if has_replay else ""
+            first = ""
+            if has_replay:
+                budget(f"{name}.html: first replay interactive", interactive / 1000, 3.0, "s")
+                first = f"first replay interactive at {interactive / 1000:.1f} s, "
+            budget(f"{name}.html: longest main-thread task while loading",
+                   max(tasks, default=0), 200, "ms")
             print(f"{name}.html: first paint {r['paint'] / 1000:.1f} s, {first}"
                   f"load event {r['load'] / 1000:.1f} s; long tasks until then: "
                   f"longest {max(tasks, default=0):.0f} ms, {sum(tasks) / 1000:.1f} s in all "
@@ -492,6 +497,7 @@ def main():
         return grading()
     if sys.argv[1:2] == ["load"]:
         load_figures(Path(sys.argv[2]) if len(sys.argv) > 2 else ROOT / "_build" / "html")
+        report_budgets()
         return
     check = "--check" in sys.argv[1:]
     replay_library()

@@ -181,12 +181,19 @@ class Tab:
         # the tests use every replay of the page, so all are started.
         self.page.evaluate("() => window.DQ8Replay && window.DQ8Replay.start && "
                            "document.querySelectorAll('div.dq8-replay').forEach(d => DQ8Replay.start(d))")
+        # Each replay either draws, or (a browser without WebGL) shows its
+        # keyframes instead: waiting for a frame that cannot come would only
+        # wait out the hang guard.
         try:
             self.page.wait_for_function(
                 "() => [...document.querySelectorAll('div.dq8-replay')].every("
-                "div => div.dq8Player && div.dq8Player.rendered > 0)", timeout=HANG_MS)
+                "div => (div.dq8Player && div.dq8Player.rendered > 0)"
+                " || div.classList.contains('dq8-no-webgl'))", timeout=HANG_MS)
         except Exception as error:  # noqa: BLE001
             problems.append(f"a 3D replay never drew its first frame: {error}")
+        if self.page.evaluate("() => !!document.createElement('canvas').getContext('webgl2')"
+                              " && !!document.querySelector('div.dq8-replay.dq8-no-webgl')"):
+            problems.append("a 3D replay said WebGL is missing in a browser that has it")
         return problems
 
     def new_errors_since(self, mark):

@@ -2,8 +2,9 @@
  *
  * MathJax starts without typesetting (startup.typeset: false); each math
  * element is typeset when it comes within a screen's height of the view, in
- * batches, so that a long page loads without one long task for all of its
- * math. Before printing, and for the tests (DQ8Math.typesetAll()), all of it.
+ * batches of a few elements per task, so that a long page loads without
+ * one long task for its math. Before printing, and for the tests
+ * (DQ8Math.typesetAll()), all of it.
  */
 (function () {
   "use strict";
@@ -18,11 +19,21 @@
     check();
   });
 
-  // Each batch typeset tells the page (dq8.js marks the display equations
+  // A screen's math typeset at once is one long task (about 0.5 s for the
+  // lesson's first screen here; eight elements still 0.17 s): it is typeset CHUNK
+  // elements at a time, each in a task of its own, so that input and the
+  // replays' frames come in between.
+  const CHUNK = 3;
+  const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
+
+  // Each chunk typeset tells the page (dq8.js marks the display equations
   // that scroll sideways as keyboard stops).
   function typeset(nodes) {
-    done = done.then(started).then(() => MathJax.typesetPromise(nodes))
-      .then(() => document.dispatchEvent(new Event("dq8-math-typeset")));
+    for (let start = 0; start < nodes.length; start += CHUNK) {
+      const chunk = nodes.slice(start, start + CHUNK);
+      done = done.then(started).then(nextTask).then(() => MathJax.typesetPromise(chunk))
+        .then(() => document.dispatchEvent(new Event("dq8-math-typeset")));
+    }
     return done;
   }
 

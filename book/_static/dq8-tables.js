@@ -30,7 +30,9 @@
       }
     }
   };
-  if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", fit);
+  // In a task of its own: measuring the columns lays out the whole page,
+  // which the theme's own DOMContentLoaded work would otherwise share.
+  if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", () => setTimeout(fit, 0));
   else fit();
   window.addEventListener("load", fit);      // once fonts and math have their widths
   window.addEventListener("resize", fit);
