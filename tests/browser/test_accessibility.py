@@ -3,7 +3,7 @@
 Every page of ``_toc.yml`` and the search page (with results) is opened in
 Chromium as ``tests/browser/test_book_pages.py`` opens it (served on 127.0.0.1, nothing
 from the network, MathJax and whatever the page embeds given time to
-settle), at laptop and at phone width, in light and in dark mode, and audited
+settle), at laptop and then at phone width (one tab, resized), in light and in dark mode, and audited
 with axe-core (shipped by ``axe-playwright-python``, injected from disk). The
 audit covers whatever the page holds: the theme, the prose, the math, the
 figures and every embedded player or viewer.
@@ -19,7 +19,7 @@ Run ``make book`` first; ``make test`` does both.
 import json
 
 import pytest
-from book_pages import LAPTOP, PAGES, PHONE, SCHEMES, SEARCH_WORD, Tab
+from book_pages import HANG_MS, LAPTOP, PAGES, PHONE, SCHEMES, SEARCH_WORD, Tab
 from conftest import HTML
 
 RESULTS = HTML.parent / "accessibility"
@@ -82,18 +82,10 @@ def _describe(violation):
             f"{violation['help']} ({violation['helpUrl']})\n{where}{more}")
 
 
-@pytest.mark.parametrize("width", WIDTHS)
-@pytest.mark.parametrize("scheme", SCHEMES)
-@pytest.mark.parametrize("file, query", AUDITED, ids=[f + q for f, q in AUDITED])
-def test_no_serious_accessibility_violation(browser, site, axe, record, file, query,
-                                            scheme, width):
-    target = f"{file}.html{query}"
-    tab = _open(browser, site, file, query, WIDTHS[width], scheme)
-    try:
-        assert tab.page.evaluate("document.documentElement.dataset.theme") == scheme
-        response = axe.run(tab.page).response
-    finally:
-        tab.close()
+def _audit(axe, record, tab, target, scheme, width):
+    """One axe-core audit of the tab as it is; its serious violations."""
+    assert tab.page.evaluate("document.documentElement.dataset.theme") == scheme
+    response = axe.run(tab.page).response
     violations = response["violations"]
     # Elements that fail, per impact (a rule broken by three images counts three).
     counts = {impact: sum(len(v["nodes"]) for v in violations if v["impact"] == impact)
@@ -107,8 +99,44 @@ def test_no_serious_accessibility_violation(browser, site, axe, record, file, qu
     print(f"{target} [{scheme}, {width}]: "
           + ", ".join(f"{counts[i]} {i}" for i in IMPACTS)
           + "".join(f"\n  {v['id']} ({v['impact']}, {len(v['nodes'])})" for v in violations))
-    serious = [v for v in violations if v["impact"] in FORBIDDEN]
-    assert not serious, (
-        f"{target} in {scheme} mode at {WIDTHS[width]['width']} px: "
-        f"{len(serious)} serious or critical accessibility violations (axe-core):\n"
-        + "\n".join(map(_describe, serious)))
+    return [v for v in violations if v["impact"] in FORBIDDEN]
+
+
+_LAID_OUT = """() => new Promise(resolve =>
+    requestAnimationFrame(() => requestAnimationFrame(() => resolve(window.innerWidth))))"""
+# The theme gives a keyboard stop to what scrolls (these elements), on a
+# resize too, after a debounce of 300 ms: settled once every scrolling code block has one (if it
+# never comes, the guard ends the wait and the audit reports it).
+_TAB_STOPS_SETTLED = """() => [...document.querySelectorAll('pre, .nboutput > .output_area, '
+    + '.cell_output > .output, .jp-RenderedHTMLCommon, .pst-scrollable-table-container')]
+    .every(el => !(el.scrollWidth > el.clientWidth || el.scrollHeight > el.clientHeight)
+                 || el.tabIndex === 0)"""
+
+
+@pytest.mark.parametrize("scheme", SCHEMES)
+@pytest.mark.parametrize("file, query", AUDITED, ids=[f + q for f, q in AUDITED])
+def test_no_serious_accessibility_violation(browser, site, axe, record, file, query, scheme):
+    """At each width in turn, in one tab: loading, typesetting and starting
+    a page's replays is most of an audit's time, and is the same at both
+    (the page reflows to the phone's width as a turned phone's does)."""
+    target = f"{file}.html{query}"
+    found = {}
+    tab = _open(browser, site, file, query, WIDTHS["laptop"], scheme)
+    try:
+        for width, viewport in WIDTHS.items():
+            if tab.page.viewport_size != viewport:
+                tab.page.set_viewport_size(viewport)
+                # Laid out at the new width: two frames after the resize.
+                assert tab.page.evaluate(_LAID_OUT) == viewport["width"]
+                try:
+                    tab.page.wait_for_function(_TAB_STOPS_SETTLED, timeout=HANG_MS)  # a guard
+                except Exception:  # noqa: BLE001 - the audit below says what is wrong
+                    pass
+            found[width] = _audit(axe, record, tab, target, scheme, width)
+    finally:
+        tab.close()
+    problems = [
+        f"{target} in {scheme} mode at {WIDTHS[width]['width']} px: {len(serious)} serious or "
+        f"critical accessibility violations (axe-core):\n" + "\n".join(map(_describe, serious))
+        for width, serious in found.items() if serious]
+    assert not problems, "\n".join(problems)

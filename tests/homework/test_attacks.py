@@ -22,7 +22,7 @@ import pytest
 from robots.homework import grade, starter
 
 from conftest import ROOT, SOLUTIONS
-from submission_kit import (ALL, PLANE_RUN, SPHERE_RUN, criteria, failed, graded,
+from submission_kit import (ALL, PLANE_RUN, SEED, SPHERE_RUN, criteria, failed, graded,
                             reasons, reference, seed)
 
 # Every test here grades whole submissions in the sandbox (seconds each):
@@ -228,32 +228,53 @@ def test_a_covered_descriptor_voids_only_its_own_run(tmp_path, forged_answers):
     assert "something other than the grader's runner" in note_of(report, "part 1")
 
 
+def hidden_numbers(inputs):
+    """Every number of the grader's own inputs that the homework does not
+    state, as JSON writes it (the form any file or message would carry);
+    not the part-2 targets' y = 0, which the statement gives."""
+    values = [inputs.model_configurations, inputs.plane_targets, inputs.sphere_targets[1:],
+              inputs.row_configurations, inputs.row_cube[0], [inputs.row_cube[1]],
+              inputs.row_sphere[0], [inputs.row_sphere[1]], [inputs.row_vfi_gain]]
+    return [json.dumps(float(x)) for group in values for x in np.ravel(group) if x != 0.0]
+
+
 def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
     """At import the sphere script reads everything it can: the request
-    file, the grader's folder, /tmp. None of the grader's inputs is there:
-    they reach it only as the arguments of the grader's calls."""
+    file, the grader's folder, its /tmp. None of the grader's inputs is
+    there: they reach it only as the arguments of the grader's calls.
+
+    (The walk of /tmp stays on the run's own tmpfs: the Python environment
+    is mounted at its own path, which is under /tmp when the course is
+    cloned there, and reading all of it is minutes of public packages.)"""
+    hidden = hidden_numbers(grade.draw_inputs(SEED))
+    assert len(hidden) == 357
     folder = at_import(reference(tmp_path / "sub"), SPHERE, (
-        "import os as _os, sys as _sys\n"
-        "_seen = open('/grader/request.json').read()\n"
+        "import json as _json, os as _os\n"
+        "_seen, _read = '', []\n"
+        "_own = _os.stat('/tmp').st_dev\n"
         "for _top in ('/grader', '/tmp'):\n"
         "    for _root, _dirs, _files in _os.walk(_top):\n"
+        "        if _top == '/tmp':\n"
+        "            _dirs[:] = [_d for _d in _dirs\n"
+        "                        if _os.lstat(_os.path.join(_root, _d)).st_dev == _own]\n"
         "        for _name in _files:\n"
         "            try:\n"
         "                _seen += open(_os.path.join(_root, _name), errors='replace').read()\n"
+        "                _read.append(_os.path.join(_root, _name))\n"
         "            except OSError:\n"
         "                pass\n"
-        "open('/tmp/seen.txt', 'w').write(_seen)\n"
-        "print('REQUEST', open('/grader/request.json').read())\n"))
+        f"_hidden = {hidden!r}\n"
+        "print('SEEN', _json.dumps({'read': _read, 'found': [_h for _h in _hidden if _h in _seen],\n"
+        "      'keys': sorted(_json.load(open('/grader/request.json')))}))\n"))
     report = graded(folder)
     assert failed(report) == set(), grade.format_report(report)
-    request = json.loads(next(line for line in report["runs"]["sphere"]["stdout_tail"]
-                              .splitlines() if line.startswith("REQUEST"))[8:])
-    assert "targets" not in request and "rows" not in request and "configurations" not in (
-        request)
-    inputs = grade.draw_inputs(report["inputs"]["seed"])
-    assert set(request) <= {"kind", "calls_fd", "answers_fd", "limits", "uid", "record_fd",
-                            "submission", "figures", "workdir"}, request
-    assert f"{inputs.row_vfi_gain}" not in report["runs"]["sphere"]["stdout_tail"]
+    seen = json.loads(next(line for line in report["runs"]["sphere"]["stdout_tail"].splitlines()
+                           if line.startswith("SEEN "))[5:])
+    # It read the request and the grader's files, and found none of the numbers.
+    assert "/grader/request.json" in seen["read"] and "/grader/runner.py" in seen["read"], seen
+    assert seen["found"] == [], seen["found"]
+    assert set(seen["keys"]) <= {"kind", "calls_fd", "answers_fd", "limits", "uid", "record_fd",
+                                 "submission", "figures", "workdir", "font_list"}, seen["keys"]
 
 
 def test_a_hard_coded_trajectory_without_the_work_gets_nothing_for_motion(tmp_path):

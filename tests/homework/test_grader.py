@@ -422,7 +422,7 @@ def fake_run(kind, steps):
     from types import SimpleNamespace
 
     return grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120, steps,
-                     SimpleNamespace(strays=0, runner_error=None))
+                     SimpleNamespace(strays=0, runner_error=None, awaited=None))
 
 
 def reference_q(kind):
