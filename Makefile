@@ -75,10 +75,10 @@ test: book pdf $(LAB_OVERRIDES)
 ## test-under-load: every test, as make test, beside a CPU hog on every core
 ## (Debian's stress-ng), stopped when the tests end: no test may depend on a
 ## quiet machine (issue 27)
-test-under-load: book $(LAB_OVERRIDES)
+test-under-load: book pdf $(LAB_OVERRIDES)
 	bash .ci/install-chromium
 	bash .ci/install-bubblewrap
-	@command -v stress-ng >/dev/null || { echo "stress-ng is missing: sudo apt-get install stress-ng"; exit 2; }
+	bash .ci/install-stress-ng
 	stress-ng --cpu $$(nproc) --quiet & hog=$$!; \
 	trap 'kill $$hog; wait $$hog 2>/dev/null' EXIT; \
 	$(PYTEST)
