@@ -26,13 +26,12 @@
   const CHUNK = 3;
   const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
 
-  // Each chunk typeset tells the page (dq8.js marks the display equations
-  // that scroll sideways as keyboard stops).
+  // (dq8.js sees each chunk typeset and gives the display equations that
+  // scroll sideways their keyboard stops.)
   function typeset(nodes) {
     for (let start = 0; start < nodes.length; start += CHUNK) {
       const chunk = nodes.slice(start, start + CHUNK);
-      done = done.then(started).then(nextTask).then(() => MathJax.typesetPromise(chunk))
-        .then(() => document.dispatchEvent(new Event("dq8-math-typeset")));
+      done = done.then(started).then(nextTask).then(() => MathJax.typesetPromise(chunk));
     }
     return done;
   }
@@ -64,6 +63,11 @@
     },
   };
   window.addEventListener("beforeprint", () => window.DQ8Math.typesetAll());
-  if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", observe);
-  else observe();
+  // In a task of its own: DOMContentLoaded's task already runs the theme's
+  // scripts (and this one watches every formula of the page).
+  if (document.readyState === "loading") {
+    document.addEventListener("DOMContentLoaded", () => setTimeout(observe, 0));
+  } else {
+    observe();
+  }
 })();

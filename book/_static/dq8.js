@@ -1,26 +1,91 @@
-// A display equation wider than the column scrolls sideways inside its box.
-// Such a box gets a keyboard stop, so it can be scrolled without a mouse
-// (WCAG 2.1.1; axe: scrollable-region-focusable), as the theme already does
-// for its scrolling tables and code blocks. Checked once MathJax has typeset
-// the page and its fonts have loaded (widths change with them), and whenever
-// the window is resized.
+// Work that reads the page's layout, done one part of the page at a time.
+//
+// A lesson is about 60,000 px of text, math and replays. Reading a size
+// (scrollWidth, clientWidth) lays out the whole page first: about 0.2 s on
+// the course's machine, in one task, each time something changed. dq8.css
+// lets the browser skip the layout of the top-level sections out of view
+// (content-visibility), and the checks below read one section per task, so
+// that no task holds the page (book/performance.md: no task over 200 ms).
+//
+// The theme (pydata-sphinx-theme) gives a keyboard stop to every code block
+// and output that scrolls, measuring all of them at load, on each resize
+// and after each change to the page (each batch of typeset math): one
+// whole-page layout each time. Its pass is replaced here by the same rule
+// checked a section at a time (DQ8Parts.replacedThemeTabStops says it was
+// found; tests/browser/test_book_pages.py checks it).
 (() => {
-  const markScrollingEquations = () => {
-    for (const box of document.querySelectorAll('mjx-container[display="true"]')) {
-      if (box.scrollWidth > box.clientWidth) {
-        box.tabIndex = 0;
-      } else {
-        box.removeAttribute("tabindex");
-      }
+  const PART = ".bd-article > section > section";   // as in dq8.css
+  const parts = {checks: [], pending: new Set(), running: false, replacedThemeTabStops: false};
+
+  // The theme's pass is its one "load" listener that names these selectors.
+  const addEventListener = window.addEventListener;
+  window.addEventListener = function (type, listener, options) {
+    if (type === "load" && typeof listener === "function"
+        && String(listener).includes(".pst-scrollable-table-container")) {
+      parts.replacedThemeTabStops = true;
+      return undefined;
     }
+    return addEventListener.call(this, type, listener, options);
   };
-  window.addEventListener("load", () => {
-    const typeset = window.MathJax?.startup?.promise;
-    if (typeset) typeset.then(() => document.fonts.ready).then(markScrollingEquations);
+
+  // The units of work: each top-level section, and the rest of the article.
+  const units = () => {
+    const article = document.querySelector("article.bd-article");
+    return article ? [article, ...article.querySelectorAll(PART)] : [];
+  };
+  const unitOf = (node) => node.closest?.(PART) || document.querySelector("article.bd-article");
+  const within = (unit, selector) => [...unit.querySelectorAll(selector)].filter(
+    (el) => unit.matches(PART) || !el.closest(PART));
+
+  const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
+  async function run() {
+    parts.running = true;
+    while (parts.pending.size) {
+      await nextTask();
+      const [unit] = parts.pending;
+      parts.pending.delete(unit);
+      if (!unit.isConnected) continue;
+      for (const {selector, apply} of parts.checks) within(unit, selector).forEach(apply);
+    }
+    parts.running = false;
+    document.dispatchEvent(new Event("dq8-parts-checked"));
+  }
+  function schedule(list) {
+    for (const unit of list) if (unit) parts.pending.add(unit);
+    if (parts.pending.size && !parts.running) run();
+  }
+  parts.checkAll = () => schedule(units());
+  parts.check = (nodes) => schedule([...nodes].map(unitOf));
+  // `apply(element)` for every element matching `selector`, section by
+  // section: at load, once fonts and math have their widths, on a resize,
+  // and in the sections the page changes (math typeset, a replay drawn).
+  parts.add = (selector, apply) => parts.checks.push({selector, apply});
+  window.DQ8Parts = parts;
+
+  let resized = null;
+  addEventListener.call(window, "resize", () => {
+    clearTimeout(resized);
+    resized = setTimeout(parts.checkAll, 100);
   });
-  window.addEventListener("resize", markScrollingEquations);
-  // The math is typeset as it comes near the view (dq8-lazy-math.js): mark
-  // each batch as it is drawn.
-  document.addEventListener("dq8-math-typeset",
-    () => document.fonts.ready.then(markScrollingEquations));
+  addEventListener.call(window, "load", () => {
+    parts.checkAll();
+    const main = document.getElementById("main-content");
+    if (!main) return;
+    new MutationObserver((records) => parts.check(records.map((r) => r.target)))
+      .observe(main, {subtree: true, childList: true});
+  });
+  document.addEventListener("DOMContentLoaded", parts.checkAll);
+  document.fonts.addEventListener("loadingdone", parts.checkAll);   // widths change with them
+
+  // What scrolls sideways gets a keyboard stop, so it can be scrolled
+  // without a mouse (WCAG 2.1.1; axe: scrollable-region-focusable): the
+  // theme's code blocks, outputs and tables (its rule: a stop if it scrolls,
+  // tabindex -1 if not), and display equations wider than the column.
+  const scrolls = (el) => el.scrollWidth > el.clientWidth || el.scrollHeight > el.clientHeight;
+  parts.add("pre, .nboutput > .output_area, .cell_output > .output, .jp-RenderedHTMLCommon, "
+            + ".pst-scrollable-table-container", (el) => { el.tabIndex = scrolls(el) ? 0 : -1; });
+  parts.add('mjx-container[display="true"]', (box) => {
+    if (box.scrollWidth > box.clientWidth) box.tabIndex = 0;
+    else box.removeAttribute("tabindex");
+  });
 })();

@@ -161,15 +161,36 @@ def draw_inputs(seed=None):
     )
 
 
+def _run_with_conversation(box, kind, submission, folder, time_limit, talk, **request):
+    """``box.run`` of a run of ``kind`` with a :class:`Conversation`: the
+    grader's side, ``talk(conversation)``, makes its calls while the run goes
+    on, and the run sees EOF once it returns. Returns (outcome, conversation)."""
+    conversation = Conversation()
+
+    def converse():
+        try:
+            talk(conversation)
+        finally:
+            conversation.close()
+
+    fds = conversation.runner_fds()
+    try:
+        outcome = box.run(dict(kind=kind, **request, **fds), submission, folder, time_limit,
+                          pass_fds=tuple(fds.values()), talk=converse)
+    finally:
+        conversation.close()
+    return outcome, conversation
+
+
 def sandboxed_run(box, kind, submission, folder, time_limit, inputs, errors=None,
                   submission_path=None):
     """One run of ``kind`` ("model", "plane", "sphere") on ``submission`` in
     ``box`` (a ``sandbox.Sandbox``), the grader's calls made while it runs;
     returns the :class:`Run`. ``errors`` receives the grader's own tracebacks."""
-    conversation, results = Conversation(), {}
+    results = {}
     errors = [] if errors is None else errors
 
-    def talk():
+    def talk(conversation):
         try:
             if kind == "model":
                 talk_model(conversation, results, inputs)
@@ -179,16 +200,10 @@ def sandboxed_run(box, kind, submission, folder, time_limit, inputs, errors=None
             errors.append(traceback.format_exc())
             conversation.runner_error = (f"the grader's side failed: "
                                          f"{type(error).__name__}: {error}")
-        finally:
-            conversation.close()     # the run sees EOF and ends
 
-    fds = conversation.runner_fds()
-    request = dict(kind=kind, font_list=font_list(box, time_limit), **fds)
-    try:
-        outcome = box.run(request, submission, folder, time_limit,
-                          pass_fds=tuple(fds.values()), talk=talk)
-    finally:
-        conversation.close()
+    fonts = font_list(box, time_limit)
+    outcome, conversation = _run_with_conversation(box, kind, submission, folder, time_limit,
+                                                   talk, font_list=fonts)
     return Run(kind, outcome, box.limits, time_limit, results, conversation, submission_path)
 
 
@@ -210,20 +225,8 @@ def font_list(box, time_limit):
 
 def _built_font_list(box, folder, time_limit):
     (folder / "submission").mkdir()
-    conversation = Conversation()
-
-    def talk():
-        try:
-            conversation.open()
-        finally:
-            conversation.close()
-
-    fds = conversation.runner_fds()
-    try:
-        box.run(dict(kind="fonts", **fds), folder / "submission", folder / "run", time_limit,
-                pass_fds=tuple(fds.values()), talk=talk)
-    finally:
-        conversation.close()
+    _, conversation = _run_with_conversation(box, "fonts", folder / "submission", folder / "run",
+                                             time_limit, lambda conversation: conversation.open())
     found = (conversation.first or {}).get("values")
     if isinstance(found, dict) and isinstance(found.get("name"), str) \
             and isinstance(found.get("text"), str):

@@ -24,17 +24,21 @@ function colour(palette, name) {
   return palette[name] || name;
 }
 
+// What this browser's WebGL is, asked once of one small context: a context
+// costs tens of milliseconds in software WebGL, and a page has many replays.
 // Software WebGL (SwiftShader, llvmpipe) pays for multisampling on the CPU,
 // several milliseconds a frame (book/performance.md): draw without it there.
-let softwareWebGL = null;
-function isSoftwareWebGL() {
-  if (softwareWebGL === null) {
-    const gl = document.createElement("canvas").getContext("webgl2");
+let webgl = null;
+function webglProbe() {
+  if (webgl === null) {
+    const canvas = document.createElement("canvas");
+    const gl = canvas.getContext("webgl2") || canvas.getContext("webgl");
     const info = gl && gl.getExtension("WEBGL_debug_renderer_info");
     const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)) : "";
-    softwareWebGL = /swiftshader|llvmpipe|softpipe|software/i.test(name);
+    webgl = {available: Boolean(gl), software: /swiftshader|llvmpipe|softpipe|software/i.test(name)};
+    gl?.getExtension("WEBGL_lose_context")?.loseContext();   // the probe's context is not kept
   }
-  return softwareWebGL;
+  return webgl;
 }
 
 // One builder for each kind of robots/replay.py's scene types.
@@ -91,11 +95,11 @@ class Scene {
     this.player = player;
     this.poseCount = data.pose_count;
     // Throws where WebGL is unavailable: the player then says so (replay.js).
-    this.renderer = new T.WebGLRenderer({antialias: !isSoftwareWebGL(), preserveDrawingBuffer: true});
+    this.renderer = new T.WebGLRenderer({antialias: !webglProbe().software, preserveDrawingBuffer: true});
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.canvas = this.renderer.domElement;
     this.canvas.classList.add("dq8-replay-canvas");
-    parent.appendChild(this.canvas);
+    parent.appendChild(this.canvas);    // drawn only once compiled (compile)
     this.view = parent;
     this.labels = element("div", {class: "dq8-replay-labels", "aria-hidden": "true"}, parent);
     if (data.title) {
@@ -286,6 +290,28 @@ class Scene {
       this.camera.aspect = aspect;
     }
     this.camera.updateProjectionMatrix();
+  }
+
+  // The shaders compiled in the background where the browser can
+  // (KHR_parallel_shader_compile): the first frame then does not hold the
+  // page for their compilation (about 0.15 s in software WebGL).
+  async compile() {
+    await this.renderer.compileAsync(this.world, this.camera);
+    // A first frame drawn out of the page, waited for without blocking:
+    // software WebGL prepares its pipeline at the first draw, and the page
+    // would wait for it (about 0.2 s) when it shows the frame.
+    const gl = this.renderer.getContext();
+    if (!gl.fenceSync) return;
+    const canvas = this.canvas, after = canvas.nextSibling;
+    canvas.remove();
+    this.renderer.render(this.world, this.camera);
+    const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    gl.flush();
+    while (!gl.isContextLost() && gl.getSyncParameter(sync, gl.SYNC_STATUS) !== gl.SIGNALED) {
+      await new Promise((resolve) => setTimeout(resolve, 10));
+    }
+    gl.deleteSync(sync);
+    this.view.insertBefore(canvas, after);
   }
 
   render() {

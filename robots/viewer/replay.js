@@ -129,10 +129,11 @@ class Player {
     this.frame = 0;
     this.playing = false;
     this.rendered = 0;          // frames drawn: the tests read the frame rate from it
+    this.drawable = false;      // once its shaders are compiled (start, below)
     this.buildDom();
     this.applyTheme();
     this.resize();
-    this.setRun(this.run);
+    this.showRun(this.run);
     new ResizeObserver(() => this.resize()).observe(this.view);
     const watch = new MutationObserver(() => this.applyTheme());
     watch.observe(document.documentElement, {attributes: true, attributeFilter: ["data-theme"]});
@@ -198,7 +199,7 @@ class Player {
     this.input.resetView();
   }
 
-  setRun(index) {
+  showRun(index) {
     this.run = index;
     const run = this.runs[index];
     this.poses = run.poses;
@@ -206,6 +207,10 @@ class Player {
     if (this.sweep) this.sweep.show(index);
     if (this.plot) this.plot.draw();
     this.setFrame(this.frame);
+  }
+
+  setRun(index) {
+    this.showRun(index);
     this.render();          // now: switching redraws at once, not on the next frame
   }
 
@@ -269,6 +274,7 @@ class Player {
   }
 
   render() {
+    if (!this.drawable) { this.dirty = true; return; }
     this.dirty = false;
     this.scene.render();
     this.rendered += 1;
@@ -293,10 +299,6 @@ function say(root, text) {
 
 const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
 
-function hasWebGL() {
-  const canvas = document.createElement("canvas");
-  return Boolean(canvas.getContext("webgl2") || canvas.getContext("webgl"));
-}
 
 // No WebGL: the view and its controls go, and the class shows the replay's
 // strip of keyframes where the book put one (book/_ext/keyframes.py, dq8-keyframes.css).
@@ -317,10 +319,15 @@ function start(root) {
       let player;
       try {
         player = new Player(root, data, runs);
+        // Each step in a task of its own (a long page keeps answering):
+        // the scene built, its shaders compiled, then its first frame.
+        await player.scene.compile();
       } catch (error) {
         withoutWebGL(root, `: ${error.message}`);
         return null;
       }
+      player.drawable = true;
+      player.requestRender();
       root.dq8Player = player;
       window.DQ8Replay.players = [...document.querySelectorAll("div.dq8-replay")]
         .map((div) => div.dq8Player).filter(Boolean);
@@ -348,7 +355,7 @@ window.DQ8Replay = {
       root.dq8Start(null);
       return root.dq8Started;
     }
-    if (!hasWebGL()) {           // known at once: the strip shows without waiting for the view
+    if (!webglProbe().available) {           // known at once: the strip shows without waiting for the view
       withoutWebGL(root, "");
       root.dq8Start(null);
       return root.dq8Started;

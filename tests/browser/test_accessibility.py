@@ -70,6 +70,13 @@ def _open(browser, site, file, query, viewport, scheme):
         tab.page.wait_for_function(
             "() => /finished/i.test(document.querySelector('#search-results')?.innerText)")
     tab.page.evaluate("() => document.fonts.ready.then(() => true)")
+    # Every section rendered, as the reader sees each one: axe finds what lies
+    # under a text from the layout, and a section out of view is laid out only
+    # in part (dq8.css: content-visibility), so a replay's labels would seem
+    # to lie on the page's background instead of on their canvas.
+    tab.page.add_style_tag(content=".bd-article > section > section "
+                                   "{ content-visibility: visible !important; }")
+    tab.page.evaluate(_LAID_OUT)
     return tab
 
 

@@ -502,9 +502,12 @@ _OVERFLOW_JS = r"""
       offenders.push(`${name} is cut off (overflow-x: ${overflow}, not scrollable): ${text}`);
     }
   }
-  // Whatever else widens the page: the innermost elements past the right edge
-  // that no scrolling box holds.
-  if (document.documentElement.scrollWidth > width + 1) {
+  // Whatever else widens the page or is cut off: the innermost elements past
+  // the right edge that no scrolling box holds. Looked for even when the page
+  // is no wider than the screen: a top-level section clips what overflows it
+  // (dq8.css: content-visibility contains its paint), so such an element
+  // would be cut off without widening the page.
+  {
     const wide = [...document.body.querySelectorAll('*')].filter(e => {
       if (e.getBoundingClientRect().right <= width + 1 || !e.checkVisibility()) return false;
       for (let a = e; a && a !== document.body; a = a.parentElement) {
@@ -835,3 +838,84 @@ def test_the_performance_tables_are_cards_on_a_phone_and_tables_on_a_laptop(tabs
     table.scroll_into_view_if_needed()
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     table.screenshot(path=str(SCREENSHOTS / "performance-table-phone.png"))
+
+
+# ------------------------------------------- layout, a section at a time --
+# dq8.css lets the browser skip the layout of the top-level sections out of
+# view, and dq8.js (DQ8Parts) reads sizes one section per task, in place of
+# the theme's whole-page pass (book/performance.md: no task over 200 ms).
+
+_STOPS_JS = """() => {
+  const scrolls = el => el.scrollWidth > el.clientWidth || el.scrollHeight > el.clientHeight;
+  const wrong = [];
+  let scrolling = 0, checked = 0;
+  for (const el of document.querySelectorAll('article.bd-article :is(pre, .cell_output > .output, '
+      + '.pst-scrollable-table-container)')) {
+    checked += 1;
+    if (scrolls(el)) scrolling += 1;
+    if (el.tabIndex !== (scrolls(el) ? 0 : -1)) wrong.push(el.outerHTML.slice(0, 80));
+  }
+  for (const box of document.querySelectorAll('mjx-container[display="true"]')) {
+    checked += 1;
+    const wide = box.scrollWidth > box.clientWidth;
+    if (wide) scrolling += 1;
+    if (wide !== (box.getAttribute('tabindex') === '0')) wrong.push(box.outerHTML.slice(0, 80));
+  }
+  return {wrong, scrolling, checked};
+}"""
+
+
+def _parts_checked(page):
+    """Waits until DQ8Parts has no section left to check (a guard: HANG_MS)."""
+    page.wait_for_function("() => !DQ8Parts.running && DQ8Parts.pending.size === 0")
+
+
+@pytest.mark.parametrize("viewport", [LAPTOP, PHONE], ids=["laptop", "phone"])
+def test_what_scrolls_sideways_gets_a_keyboard_stop_section_by_section(tabs, viewport):
+    """The theme's rule (a stop for each code block, output and table that
+    scrolls, -1 for the rest) and the display equations wider than the
+    column, kept by dq8.js a section at a time, on the lesson at both widths;
+    and the theme's own whole-page pass found and left out."""
+    lesson = _page("dq8_optimization_based_robot_control")
+    page = tabs(lesson, viewport).page
+    assert page.evaluate("DQ8Parts.replacedThemeTabStops"), (
+        "dq8.js did not find pydata-sphinx-theme's tab-stop pass (its load listener naming "
+        "'.pst-scrollable-table-container'): the theme changed; find its pass again, or every "
+        "change to the page lays all of it out again (book/performance.md)")
+    _parts_checked(page)
+    state = page.evaluate(_STOPS_JS)
+    assert state["scrolling"] > 0, f"nothing on the lesson scrolls at {viewport['width']} px: {state}"
+    assert not state["wrong"], (
+        f"{_where(lesson)} at {viewport['width']} px: {len(state['wrong'])} of {state['checked']} "
+        f"elements have the wrong keyboard stop:\n" + "\n".join(state["wrong"][:8]))
+
+
+def test_sections_out_of_view_are_skipped_and_a_change_there_is_checked(browser, site):
+    """A section far below the view is not laid out (content-visibility), and
+    a block that starts to scroll there (the page changed) gets its stop."""
+    tab = Tab(browser, site, _page("dq8_optimization_based_robot_control"), LAPTOP)
+    try:
+        page = tab.page
+        page.evaluate("() => scrollTo(0, 0)")
+        _parts_checked(page)
+        state = page.evaluate("""() => {
+          const parts = [...document.querySelectorAll('.bd-article > section > section')];
+          const last = parts[parts.length - 1];
+          return {count: parts.length,
+                  auto: parts.every(p => getComputedStyle(p).contentVisibility === 'auto'),
+                  lastShown: last.querySelector('p').checkVisibility({contentVisibilityAuto: true})};
+        }""")
+        assert state["count"] >= 5 and state["auto"], state
+        assert not state["lastShown"], (
+            "the lesson's last section is laid out while the reader is at the top: "
+            f"content-visibility is not in effect ({state})")
+        page.evaluate("""() => {
+          const parts = document.querySelectorAll('.bd-article > section > section');
+          const pre = document.createElement('pre');
+          pre.id = 'dq8-test-wide';
+          pre.textContent = 'x'.repeat(2000);
+          parts[parts.length - 1].append(pre);
+        }""")
+        page.wait_for_function("() => document.getElementById('dq8-test-wide').tabIndex === 0")
+    finally:
+        tab.close()

@@ -37,7 +37,10 @@ def lesson_page():
 
 
 def test_every_exercise_is_numbered_and_has_a_dropdown_solution(lesson_page):
-    titles = lesson_page.locator("div.exercise p.admonition-title").all_inner_texts()
+    # Their text, not innerText: a section out of view is not rendered
+    # (dq8.css: content-visibility), and innerText is the rendered text.
+    titles = [" ".join(t.split()) for t in
+              lesson_page.locator("div.exercise p.admonition-title").all_text_contents()]
     assert [t.split(" (")[0] for t in titles] == [f"Exercise {k}" for k in range(1, EXERCISES + 1)]
     assert lesson_page.locator("div.solution.dropdown").count() == EXERCISES
 

@@ -121,3 +121,20 @@ def test_kinematics_returns_independent_objects():
 @pytest.mark.parametrize("model", [SevenDofPlanarRobotDH, VS050RobotDH])
 def test_docstrings_document_the_model(model):
     assert "DH" in model.__doc__ and model.kinematics.__doc__
+
+
+def test_the_graders_shaft_for_many_samples_is_the_vs050s_tool():
+    """The grader's own kinematics (robots/homework/geometry.py), computed
+    for all samples at once, against DQ Robotics' VS050 with its shaft."""
+    from robots.homework import geometry as hw
+
+    robot = VS050RobotDH.kinematics()
+    q = np.array(random_configurations(6, count=50))
+    flange, tip, direction = hw.shaft(q)
+    assert flange.shape == tip.shape == direction.shape == (50, 3)
+    for k, qk in enumerate(q):
+        pose = as_matrix(robot.fkm(qk))
+        np.testing.assert_allclose(tip[k], pose[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(direction[k], pose[:3, 2], atol=1e-9)
+        np.testing.assert_allclose(flange[k], as_matrix(robot.raw_fkm(qk, 5))[:3, 3], atol=1e-9)
+        np.testing.assert_allclose(hw.flange_poses(q)[k], hw.joint_frames(qk)[-1], atol=1e-12)
