@@ -196,6 +196,21 @@ class Tab:
             problems.append("a 3D replay said WebGL is missing in a browser that has it")
         return problems
 
+    @contextlib.contextmanager
+    def every_section_rendered(self):
+        """Every top-level section rendered, as the reader sees each one once
+        it is in view. dq8.css lets the browser skip the sections out of view
+        (content-visibility): what reads the whole page at once (a full-page
+        picture, an accessibility audit) would find them empty."""
+        style = self.page.add_style_tag(content=".bd-article > section > section "
+                                                "{ content-visibility: visible !important; }")
+        self.page.evaluate("() => new Promise(resolve => requestAnimationFrame("
+                           "() => requestAnimationFrame(resolve)))")
+        try:
+            yield
+        finally:
+            style.evaluate("(node) => node.remove()")
+
     def new_errors_since(self, mark):
         console, page = mark
         return (self.console_errors[console:], self.page_errors[page:])

@@ -70,13 +70,6 @@ def _open(browser, site, file, query, viewport, scheme):
         tab.page.wait_for_function(
             "() => /finished/i.test(document.querySelector('#search-results')?.innerText)")
     tab.page.evaluate("() => document.fonts.ready.then(() => true)")
-    # Every section rendered, as the reader sees each one: axe finds what lies
-    # under a text from the layout, and a section out of view is laid out only
-    # in part (dq8.css: content-visibility), so a replay's labels would seem
-    # to lie on the page's background instead of on their canvas.
-    tab.page.add_style_tag(content=".bd-article > section > section "
-                                   "{ content-visibility: visible !important; }")
-    tab.page.evaluate(_LAID_OUT)
     return tab
 
 
@@ -129,17 +122,21 @@ def test_no_serious_accessibility_violation(browser, site, axe, record, file, qu
     target = f"{file}.html{query}"
     found = {}
     tab = _open(browser, site, file, query, WIDTHS["laptop"], scheme)
+    # Every section rendered (Tab.every_section_rendered): axe finds what lies
+    # under a text from the layout, and over a section out of view a replay's
+    # labels would seem to lie on the page's background, not on their canvas.
     try:
-        for width, viewport in WIDTHS.items():
-            if tab.page.viewport_size != viewport:
-                tab.page.set_viewport_size(viewport)
-                # Laid out at the new width: two frames after the resize.
-                assert tab.page.evaluate(_LAID_OUT) == viewport["width"]
-                try:
-                    tab.page.wait_for_function(_TAB_STOPS_SETTLED, timeout=HANG_MS)  # a guard
-                except Exception:  # noqa: BLE001 - the audit below says what is wrong
-                    pass
-            found[width] = _audit(axe, record, tab, target, scheme, width)
+        with tab.every_section_rendered():
+            for width, viewport in WIDTHS.items():
+                if tab.page.viewport_size != viewport:
+                    tab.page.set_viewport_size(viewport)
+                    # Laid out at the new width: two frames after the resize.
+                    assert tab.page.evaluate(_LAID_OUT) == viewport["width"]
+                    try:
+                        tab.page.wait_for_function(_TAB_STOPS_SETTLED, timeout=HANG_MS)  # a guard
+                    except Exception:  # noqa: BLE001 - the audit below says what is wrong
+                        pass
+                found[width] = _audit(axe, record, tab, target, scheme, width)
     finally:
         tab.close()
     problems = [

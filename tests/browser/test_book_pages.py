@@ -475,6 +475,28 @@ def test_search_finds_pages(browser, site, viewport):
         tab.close()
 
 
+#: Taller than any gap between a page's blocks: rows of one colour this tall
+#: in a full-page picture are a part of the page left undrawn (a section the
+#: browser skipped, a replay without its frame) [px].
+BLANK_BAND_PX = 1500
+
+
+def _longest_blank_band(path):
+    """The tallest run of picture rows that are each of one colour [px]."""
+    import numpy as np
+    from PIL import Image
+
+    Image.MAX_IMAGE_PIXELS = None    # our own picture: the lesson's is over 90 megapixels
+    with Image.open(path) as image:
+        rows = np.asarray(image.convert("L"), dtype=np.int16)
+    plain = np.ptp(rows, axis=1) <= 2
+    longest = run = 0
+    for row_is_plain in plain:
+        run = run + 1 if row_is_plain else 0
+        longest = max(longest, run)
+    return longest
+
+
 _OVERFLOW_JS = r"""
 () => {
   const width = window.innerWidth;
@@ -539,10 +561,15 @@ def test_screenshots_and_phone_width(tabs, file, scheme):
         # A full-page shot of the lesson (65,000 px tall, every replay drawn at
         # once in software WebGL) took 8 s on a quiet machine and more than
         # the default 20 s under CI's load: a picture for people, not a budget.
-        tab.page.screenshot(path=str(shot), full_page=True, timeout=120_000)
+        with tab.every_section_rendered():     # a full-page picture, as read in turn
+            tab.page.screenshot(path=str(shot), full_page=True, timeout=120_000)
         width, height = _png_size(shot)
         assert height >= viewport["height"] * 0.9 and width >= viewport["width"], \
             f"{_where(file)}: the {label} screenshot in {scheme} mode is {width}x{height}"
+        band = _longest_blank_band(shot)
+        assert band < BLANK_BAND_PX, (
+            f"{_where(file)}: the {label} screenshot in {scheme} mode has {band} px of rows "
+            f"of one colour: part of the page was not drawn")
     phone = tabs(file, PHONE, scheme)
     state = phone.page.evaluate(_OVERFLOW_JS)
     assert state["scrollWidth"] <= state["width"] + 1, (
