@@ -100,6 +100,10 @@ def harmless(text, allowed):
     return any(re.search(pattern, text) for pattern in allowed)
 
 
+#: The top-level sections, which dq8.css lets the browser skip out of view
+#: (content-visibility) and dq8.js checks one at a time (DQ8Parts).
+SECTIONS = ".bd-article > section > section"
+
 #: How long a page may take to load, typeset or draw before the test calls
 #: it a hang [ms]. A guard, not a time anything must take (issue 27): on a
 #: loaded 2-core machine the lesson took over 20 s to load.
@@ -202,8 +206,8 @@ class Tab:
         it is in view. dq8.css lets the browser skip the sections out of view
         (content-visibility): what reads the whole page at once (a full-page
         picture, an accessibility audit) would find them empty."""
-        style = self.page.add_style_tag(content=".bd-article > section > section "
-                                                "{ content-visibility: visible !important; }")
+        style = self.page.add_style_tag(
+            content=f"{SECTIONS} {{ content-visibility: visible !important; }}")
         self.page.evaluate("() => new Promise(resolve => requestAnimationFrame("
                            "() => requestAnimationFrame(resolve)))")
         try:

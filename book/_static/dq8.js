@@ -71,7 +71,10 @@
     parts.checkAll();
     const main = document.getElementById("main-content");
     if (!main) return;
-    new MutationObserver((records) => parts.check(records.map((r) => r.target)))
+    // A replay that plays rewrites its clock every frame: once it has
+    // started, what changes inside it is not a change to check.
+    const changed = (record) => !record.target.closest?.(".dq8-replay")?.dq8Player;
+    new MutationObserver((records) => parts.check(records.filter(changed).map((r) => r.target)))
       .observe(main, {subtree: true, childList: true});
   });
   document.addEventListener("DOMContentLoaded", parts.checkAll);

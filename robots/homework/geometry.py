@@ -47,11 +47,19 @@ def dh_transform(theta, d, a, alpha):
 
 def joint_frames(q):
     """The six joint frames (4x4) at ``q``; the last is the flange."""
-    pose, frames = np.eye(4), []
-    for (offset, d, a, alpha), angle in zip(DH_TABLE, q):
-        pose = pose @ dh_transform(offset + angle, d, a, alpha)
+    return list(joint_frames_at(q)[0])
+
+
+def joint_frames_at(q_samples):
+    """The six joint frames at each of N samples, (N, 6, 4, 4): the DH
+    products for all samples at once (a grading asks for some 35,000)."""
+    q = np.asarray(q_samples, dtype=float).reshape(-1, len(DH_TABLE))
+    pose = np.broadcast_to(np.eye(4), (len(q), 4, 4))
+    frames = []
+    for (offset, d, a, alpha), angle in zip(DH_TABLE, q.T):
+        pose = pose @ np.moveaxis(dh_transform(offset + angle, d, a, alpha), -1, 0)
         frames.append(pose)
-    return frames
+    return np.stack(frames, axis=1)
 
 
 def tip_pose(q):
@@ -59,19 +67,9 @@ def tip_pose(q):
     return joint_frames(q)[-1] @ dh_transform(0.0, SHAFT_LENGTH, 0.0, 0.0)
 
 
-def flange_poses(q_samples):
-    """The flange's 4x4 pose at each of N samples, (N, 4, 4): joint_frames'
-    last frame, for all samples at once (a grading asks for some 35,000)."""
-    q = np.asarray(q_samples, dtype=float).reshape(-1, len(DH_TABLE))
-    pose = np.broadcast_to(np.eye(4), (len(q), 4, 4))
-    for (offset, d, a, alpha), angle in zip(DH_TABLE, q.T):
-        pose = pose @ np.moveaxis(dh_transform(offset + angle, d, a, alpha), -1, 0)
-    return pose
-
-
 def shaft(q_samples):
     """(flange, tip, shaft direction) positions at each sample, (N, 3) each."""
-    flanges = flange_poses(q_samples)
+    flanges = joint_frames_at(q_samples)[:, -1]
     direction = flanges[:, :3, 2]
     flange = flanges[:, :3, 3]
     return flange, flange + SHAFT_LENGTH * direction, direction

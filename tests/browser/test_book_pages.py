@@ -33,7 +33,7 @@ import pytest
 import yaml
 from book_pages import (HARMLESS_CONSOLE_ERRORS, HARMLESS_EXTERNAL_REQUESTS,
                         HARMLESS_PAGE_ERRORS, LAPTOP, PAGES, PHONE, SCHEMES, SEARCH_WORD,
-                        Tab, harmless as _harmless)
+                        SECTIONS, Tab, harmless as _harmless)
 from conftest import HTML, ROOT, SCREENSHOTS
 
 
@@ -925,24 +925,24 @@ def test_sections_out_of_view_are_skipped_and_a_change_there_is_checked(browser,
         page = tab.page
         page.evaluate("() => scrollTo(0, 0)")
         _parts_checked(page)
-        state = page.evaluate("""() => {
-          const parts = [...document.querySelectorAll('.bd-article > section > section')];
+        state = page.evaluate("""(sections) => {
+          const parts = [...document.querySelectorAll(sections)];
           const last = parts[parts.length - 1];
           return {count: parts.length,
                   auto: parts.every(p => getComputedStyle(p).contentVisibility === 'auto'),
                   lastShown: last.querySelector('p').checkVisibility({contentVisibilityAuto: true})};
-        }""")
+        }""", SECTIONS)
         assert state["count"] >= 5 and state["auto"], state
         assert not state["lastShown"], (
             "the lesson's last section is laid out while the reader is at the top: "
             f"content-visibility is not in effect ({state})")
-        page.evaluate("""() => {
-          const parts = document.querySelectorAll('.bd-article > section > section');
+        page.evaluate("""(sections) => {
+          const parts = document.querySelectorAll(sections);
           const pre = document.createElement('pre');
           pre.id = 'dq8-test-wide';
           pre.textContent = 'x'.repeat(2000);
           parts[parts.length - 1].append(pre);
-        }""")
+        }""", SECTIONS)
         page.wait_for_function("() => document.getElementById('dq8-test-wide').tabIndex === 0")
     finally:
         tab.close()

@@ -132,9 +132,11 @@ def test_the_graders_shaft_for_many_samples_is_the_vs050s_tool():
     q = np.array(random_configurations(6, count=50))
     flange, tip, direction = hw.shaft(q)
     assert flange.shape == tip.shape == direction.shape == (50, 3)
+    frames = hw.joint_frames_at(q)
     for k, qk in enumerate(q):
         pose = as_matrix(robot.fkm(qk))
         np.testing.assert_allclose(tip[k], pose[:3, 3], atol=1e-9)
         np.testing.assert_allclose(direction[k], pose[:3, 2], atol=1e-9)
         np.testing.assert_allclose(flange[k], as_matrix(robot.raw_fkm(qk, 5))[:3, 3], atol=1e-9)
-        np.testing.assert_allclose(hw.flange_poses(q)[k], hw.joint_frames(qk)[-1], atol=1e-12)
+        for i in range(6):
+            np.testing.assert_allclose(frames[k, i], as_matrix(robot.raw_fkm(qk, i)), atol=1e-9)
