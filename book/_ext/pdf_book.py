@@ -11,7 +11,10 @@ HTML book.
   end, and the landing page lists them all; in one document that would
   print every work several times. The PDF keeps one copy of each entry, in
   the one bibliography LaTeX prints at the end, and drops the lists' own
-  sections (their entries are all there).
+  sections (their entries are all there). A citation links to its own
+  page's copy of the entry (``\\hyperlink{cite.PAGE:ID}``, from
+  sphinxcontrib-bibtex), so the kept entry carries the anchor of each copy
+  it replaces: every citation still lands on its entry.
 
 Only the LaTeX builder runs these (post-transforms on the assembled
 document), so the HTML book and the doctrees it caches are untouched.
@@ -79,6 +82,10 @@ class OneBibliography(SphinxPostTransform):
             label = citation[0].astext()
             if label not in kept:
                 kept[label] = citation
+            else:
+                # The anchor LaTeX's \bibitem would have made for this copy.
+                anchor = rf"\hypertarget{{cite.{citation['docname']}:{citation['ids'][0]}}}{{}}"
+                kept[label][-1] += nodes.raw("", anchor, format="latex")
         for found in lists:
             self._drop_list(found)
         for citation in kept.values():

@@ -5,8 +5,9 @@ Read with poppler's ``pdftotext`` (Debian's poppler-utils, which
 headings are in it, no raw MyST, every exercise with its solution in the
 "Solutions" section at its chapter's end, every replay as its strip of
 keyframes with the address of its live page (and its QR code), every
-figure a vector drawing, one bibliography, and a size within its budget (a
-count of bytes, not a time).
+figure a vector drawing, one bibliography, every internal link landing on
+a destination of the PDF (each citation on its entry, read with pypdf), and a
+size within its budget (a count of bytes, not a time).
 """
 import json
 import re
@@ -176,6 +177,75 @@ def test_one_bibliography():
     assert len(re.findall(r"^Bibliography\s+\d+\s*$", text, re.M)) == 1, \
         "the contents should list one Bibliography"
     assert not re.search(r"^\s*References\s*$", text, re.M), "an empty References section"
+
+
+@lru_cache(maxsize=None)
+def pdf_reader():
+    import pypdf
+
+    return pypdf.PdfReader(PDF)
+
+
+def internal_links():
+    """Every link of the PDF that stays in it: (page number, destination name)."""
+    links = []
+    for number, page in enumerate(pdf_reader().pages):
+        for annotation in page.get("/Annots") or []:
+            annotation = annotation.get_object()
+            action = annotation.get("/A")
+            if annotation.get("/Subtype") == "/Link" and action is not None \
+                    and action.get_object().get("/S") == "/GoTo":
+                links.append((number, str(action.get_object()["/D"])))
+    return links
+
+
+def page_words(number):
+    """The words of one page (0-based), as pdftotext reads them."""
+    page = str(number + 1)
+    return flat(subprocess.run(["pdftotext", "-f", page, "-l", page, "-enc", "UTF-8", str(PDF), "-"],
+                               capture_output=True, text=True, check=True).stdout)
+
+
+def test_every_internal_link_lands_on_a_destination_and_each_citation_on_its_entry():
+    """A link whose destination is missing does nothing when clicked: the
+    PDF's one bibliography must carry the anchor of every page's citations."""
+    reader = pdf_reader()
+    named = reader.named_destinations
+    links = internal_links()
+    missing = sorted({(name, page + 1) for page, name in links if name not in named})
+    assert not missing, (f"{len(missing)} internal links of the PDF go nowhere (destination, "
+                         f"page): {missing[:8]}")
+    # Each citation as LaTeX wrote it, \hyperlink{cite.PAGE:ID}{its text}, and
+    # the entry of the bibliography each anchor is in (its \bibitem's own, or
+    # one it carries for a page's copy of it).
+    tex = (ROOT / "_build" / "latex" / "dq8-course.tex").read_text(encoding="utf-8")
+    plain = lambda text: re.sub(r"\\sphinxstyleemphasis\{([^}]*)\}", r"\1", text)
+    texts = {}
+    for key, text in re.findall(r"\\hyperlink\{(cite\.[^}]+)\}\{((?:[^{}]|\{[^}]*\})+)\}", tex):
+        texts.setdefault(key, set()).add(plain(text))
+    entries = {}
+    bibliography = tex[tex.index(r"\begin{sphinxthebibliography}"):]
+    for label, key, body in re.findall(r"\\bibitem\[([^\]]*)\]\{([^}]*)\}(.*?)"
+                                       r"(?=\\bibitem|\\end\{sphinxthebibliography\})",
+                                       bibliography, re.S):
+        for anchor in ["cite." + key, *re.findall(r"\\hypertarget\{(cite\.[^}]+)\}", body)]:
+            entries[anchor] = plain(label)
+    citations = [name for _, name in links if name.startswith("cite.")]
+    # (A citation broken across two lines is two links.)
+    assert set(citations) == set(texts) and \
+        len(citations) >= sum(len(re.findall(r"\\hyperlink\{" + re.escape(key) + "\\}", tex))
+                              for key in texts) > 20, \
+        "not every citation of the text is a link in the PDF"
+    assert {name.split(":")[0] for name in citations} >= {
+        "cite.book/intro", "cite.notebooks/dq8_optimization_based_robot_control",
+        "cite.notebooks/dq8_going_further"}, "citations of every chapter are links"
+    for name in sorted(set(citations)):
+        entry = entries.get(name)
+        assert entry and all(text in entry for text in texts[name]), \
+            f"the citation {texts[name]} ({name}) is anchored in the entry {entry}"
+        page = reader.get_destination_page_number(named[name])
+        assert f"[{entry}]" in page_words(page), \
+            f"the citation {texts[name]} ({name}) lands on page {page + 1}, not on [{entry}]"
 
 
 def test_the_figures_are_vector_only_the_strips_and_their_codes_are_images():
