@@ -413,7 +413,7 @@ def grading(students=30, jobs=2):
 # first paint, and (once painted) a scroll to the first replay, then when
 # it has drawn a frame and Play has started it.
 _LOAD_INIT = """
-window.dq8Load = {tasks: [], paint: null, ready: null, scrolled: null};
+window.dq8Load = {tasks: [], paint: null, ready: null, scrolled: null, drifted: 0};
 new PerformanceObserver((list) => { for (const e of list.getEntries())
   dq8Load.tasks.push([e.startTime, e.duration]); }).observe({type: 'longtask', buffered: true});
 new PerformanceObserver((list) => {
@@ -425,6 +425,15 @@ new PerformanceObserver((list) => {
       if (first && dq8Load.scrolled === null) {      // parsed: the reader scrolls to it
         first.scrollIntoView({block: 'center'});
         dq8Load.scrolled = performance.now();
+        // ... and back to it if the page moves it out of view while it
+        // loads (the sections above it take their real heights as they are
+        // laid out: once in about 40 loads here, the replay ended 5000 px
+        // below the view, and never started). An observer: no layout read.
+        new IntersectionObserver((entries) => {
+          if (dq8Load.ready !== null || entries.every((entry) => entry.isIntersecting)) return;
+          dq8Load.drifted += 1;
+          first.scrollIntoView({block: 'center'});
+        }).observe(first);
       }
       const player = first && first.dq8Player;
       if (player && player.rendered > 0) {
@@ -482,6 +491,8 @@ def load_figures(html_root):
             if has_replay:
                 budget(f"{name}.html: first replay interactive", interactive / 1000, 3.0, "s")
                 first = f"first replay interactive at {interactive / 1000:.1f} s, "
+                if r["drifted"]:
+                    first += f"(scrolled back to it {r['drifted']} times), "
             budget(f"{name}.html: longest main-thread task while loading",
                    max(tasks, default=0), 200, "ms")
             print(f"{name}.html: first paint {r['paint'] / 1000:.1f} s, {first}"
