@@ -326,11 +326,21 @@ def page_weights(html_root):
             kinds = ", ".join(f"{k} {v / 1e6:.2f}" for k, v in sorted(by_kind.items()))
             print(f"{name}.html: {total / 1e6:.2f} MB in {len(loaded)} files ({kinds} MB)")
             heaviest = max(heaviest, (total, name))
-            if page.evaluate("document.querySelector('div.dq8-replay') !== null"):
+            replays = page.evaluate("document.querySelectorAll('div.dq8-replay').length")
+            if replays:
+                # A replay starts when it comes near the view (replay.js): every
+                # one is started here, to be measured (as the tests do).
+                page.evaluate("() => Promise.all([...document.querySelectorAll('div.dq8-replay')]"
+                              ".map((div) => DQ8Replay.start(div))).then(() => true)")
                 settled = page.evaluate(_SETTLE_JS)
                 print("  the page settled " + (f"{settled:.1f} s after MathJax" if settled is not None
                                                else "not within 20 s") + " (see above)")
-            for k, r in enumerate(page.evaluate(_FRAME_RATE_JS)):
+            rates = page.evaluate(_FRAME_RATE_JS)
+            if len(rates) != replays:
+                # Never a silent gap: a replay not measured counts as over its budget.
+                budget(f"{name}.html: replays measured ({len(rates)} of {replays})",
+                       replays - len(rates), 0, "missing")
+            for k, r in enumerate(rates):
                 bare = bare_canvas_rate(browser, r["width"], r["height"], 1000 / r["due"])
                 load = Path("/proc/loadavg").read_text().split()[0]
                 print(f"  replay {k + 1}: drew {r['drawn']:.1f} of the {r['due']:g} frames due a "
