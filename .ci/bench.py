@@ -294,7 +294,7 @@ def bare_canvas_rate(browser, width, height, interval_ms):
 def page_weights(html_root):
     from playwright.sync_api import sync_playwright
     sys.path.insert(0, str(ROOT / "tests"))
-    from book_pages import CHROMIUM, CHROMIUM_ARGS, served, toc_pages
+    from book_pages import CHROMIUM, CHROMIUM_ARGS, START_EVERY_REPLAY, served, toc_pages
 
     heading("pages: the HTML and everything it loads (Chromium)")
     heaviest = (0, "")
@@ -330,8 +330,7 @@ def page_weights(html_root):
             if replays:
                 # A replay starts when it comes near the view (replay.js): every
                 # one is started here, to be measured (as the tests do).
-                page.evaluate("() => Promise.all([...document.querySelectorAll('div.dq8-replay')]"
-                              ".map((div) => DQ8Replay.start(div))).then(() => true)")
+                page.evaluate(START_EVERY_REPLAY)
                 settled = page.evaluate(_SETTLE_JS)
                 print("  the page settled " + (f"{settled:.1f} s after MathJax" if settled is not None
                                                else "not within 20 s") + " (see above)")
@@ -439,8 +438,9 @@ new PerformanceObserver((list) => {
         // loads (the sections above it take their real heights as they are
         // laid out: once in about 40 loads here, the replay ended 5000 px
         // below the view, and never started). An observer: no layout read.
-        new IntersectionObserver((entries) => {
-          if (dq8Load.ready !== null || entries.every((entry) => entry.isIntersecting)) return;
+        new IntersectionObserver((entries, observer) => {
+          if (dq8Load.ready !== null) { observer.disconnect(); return; }
+          if (entries.every((entry) => entry.isIntersecting)) return;
           dq8Load.drifted += 1;
           first.scrollIntoView({block: 'center'});
         }).observe(first);

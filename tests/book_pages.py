@@ -104,6 +104,17 @@ def harmless(text, allowed):
 #: (content-visibility) and dq8.js checks one at a time (DQ8Parts).
 SECTIONS = ".bd-article > section > section"
 
+#: Starts every replay of the page, as each starts when it comes near the
+#: view (robots/viewer/replay.js), for what uses all of them at once.
+START_EVERY_REPLAY = ("() => Promise.all([...document.querySelectorAll('div.dq8-replay')]"
+                      ".map(div => window.DQ8Replay?.start?.(div))).then(() => true)")
+
+#: True once dq8.js (DQ8Parts) has measured every section the browser
+#: renders: none left to check, none rendered but still waiting.
+PARTS_MEASURED = ("() => !window.DQ8Parts || (!DQ8Parts.running && DQ8Parts.pending.size === 0"
+                  " && [...DQ8Parts.waiting].every(unit => !unit.firstElementChild"
+                  "?.checkVisibility({contentVisibilityAuto: true})))")
+
 #: How long a page may take to load, typeset or draw before the test calls
 #: it a hang [ms]. A guard, not a time anything must take (issue 27): on a
 #: loaded 2-core machine the lesson took over 20 s to load.
@@ -183,8 +194,7 @@ class Tab:
                 problems.append(f"MathJax did not start: {error}")
         # A replay starts when it comes near the view (robots/viewer/replay.js);
         # the tests use every replay of the page, so all are started.
-        self.page.evaluate("() => window.DQ8Replay && window.DQ8Replay.start && "
-                           "document.querySelectorAll('div.dq8-replay').forEach(d => DQ8Replay.start(d))")
+        self.page.evaluate(START_EVERY_REPLAY)
         # Each replay either draws, or (a browser without WebGL) shows its
         # keyframes instead: waiting for a frame that cannot come would only
         # wait out the hang guard.
@@ -210,6 +220,9 @@ class Tab:
             content=f"{SECTIONS} {{ content-visibility: visible !important; }}")
         self.page.evaluate("() => new Promise(resolve => requestAnimationFrame("
                            "() => requestAnimationFrame(resolve)))")
+        # ... and measured, as dq8.js does once a section is rendered (its
+        # keyboard stops, its tables); a guard: HANG_MS.
+        self.page.wait_for_function(PARTS_MEASURED)
         try:
             yield
         finally:

@@ -1,11 +1,16 @@
-// Work that reads the page's layout, done one part of the page at a time.
+// Work that reads the page's layout, done one part of the page at a time,
+// and only in the parts the browser has laid out.
 //
 // A lesson is about 60,000 px of text, math and replays. Reading a size
-// (scrollWidth, clientWidth) lays out the whole page first: about 0.2 s on
-// the course's machine, in one task, each time something changed. dq8.css
-// lets the browser skip the layout of the top-level sections out of view
-// (content-visibility), and the checks below read one section per task, so
-// that no task holds the page (book/performance.md: no task over 200 ms).
+// (scrollWidth, clientWidth) lays out what it depends on first: with the
+// whole page, about 0.2 s on the course's machine, in one task. dq8.css lets
+// the browser skip the top-level sections out of view (content-visibility),
+// and the checks below read one section per task, and never a section the
+// browser is skipping: a size read there lays that section out (0.05 to
+// 0.13 s each), which is the work content-visibility saves. Such a section
+// waits until the browser shows it (book/performance.md: no task over
+// 200 ms); until then, what might scroll in it is a keyboard stop (one stop
+// too many for a while, never one missing).
 //
 // The theme (pydata-sphinx-theme) gives a keyboard stop to every code block
 // and output that scrolls, measuring all of them at load, on each resize
@@ -15,7 +20,8 @@
 // found; tests/browser/test_book_pages.py checks it).
 (() => {
   const PART = ".bd-article > section > section";   // as in dq8.css
-  const parts = {checks: [], pending: new Set(), running: false, replacedThemeTabStops: false};
+  const parts = {checks: [], pending: new Set(), waiting: new Set(), running: false,
+                 replacedThemeTabStops: false};
 
   // The theme's pass is its one "load" listener that names these selectors.
   const addEventListener = window.addEventListener;
@@ -36,6 +42,24 @@
   const unitOf = (node) => node.closest?.(PART) || document.querySelector("article.bd-article");
   const within = (unit, selector) => [...unit.querySelectorAll(selector)].filter(
     (el) => unit.matches(PART) || !el.closest(PART));
+  // Whether the browser skips the section's contents (a style question: no
+  // layout is read).
+  const skipped = (unit) => unit.matches(PART)
+    && !(unit.firstElementChild?.checkVisibility({contentVisibilityAuto: true}) ?? true);
+
+  // A skipped section is checked again when the browser starts to render
+  // it: as it comes near the view (the browser's event), or when something
+  // renders every section (a print, a full-page picture: its size changes).
+  const shown = (unit) => {
+    if (!parts.waiting.delete(unit)) return;
+    parts.pending.add(unit);
+    if (!parts.running) run();
+  };
+  document.addEventListener("contentvisibilityautostatechange", (event) => {
+    if (!event.skipped) shown(event.target);
+  }, true);
+  const resized = new ResizeObserver((entries) => entries.forEach((entry) => shown(entry.target)));
+  const watched = new WeakSet();
 
   const nextTask = () => new Promise((resolve) => setTimeout(resolve, 0));
   async function run() {
@@ -45,27 +69,40 @@
       const [unit] = parts.pending;
       parts.pending.delete(unit);
       if (!unit.isConnected) continue;
+      if (skipped(unit)) {
+        parts.waiting.add(unit);
+        if (!watched.has(unit)) {    // its first report comes at once: checked again, still skipped
+          watched.add(unit);
+          resized.observe(unit);
+        }
+        for (const {selector, unmeasured} of parts.checks) {
+          if (unmeasured) within(unit, selector).forEach(unmeasured);
+        }
+        continue;
+      }
       for (const {selector, apply} of parts.checks) within(unit, selector).forEach(apply);
     }
     parts.running = false;
     document.dispatchEvent(new Event("dq8-parts-checked"));
   }
   function schedule(list) {
-    for (const unit of list) if (unit) parts.pending.add(unit);
+    for (const unit of list) if (unit) { parts.waiting.delete(unit); parts.pending.add(unit); }
     if (parts.pending.size && !parts.running) run();
   }
   parts.checkAll = () => schedule(units());
   parts.check = (nodes) => schedule([...nodes].map(unitOf));
   // `apply(element)` for every element matching `selector`, section by
   // section: at load, once fonts and math have their widths, on a resize,
-  // and in the sections the page changes (math typeset, a replay drawn).
-  parts.add = (selector, apply) => parts.checks.push({selector, apply});
+  // and in the sections the page changes (math typeset, a replay drawn), in
+  // each once the browser renders it; `unmeasured(element)`, if given, for
+  // those of a section not yet rendered.
+  parts.add = (selector, apply, unmeasured) => parts.checks.push({selector, apply, unmeasured});
   window.DQ8Parts = parts;
 
-  let resized = null;
+  let resizing = null;
   addEventListener.call(window, "resize", () => {
-    clearTimeout(resized);
-    resized = setTimeout(parts.checkAll, 100);
+    clearTimeout(resizing);
+    resizing = setTimeout(parts.checkAll, 100);
   });
   addEventListener.call(window, "load", () => {
     parts.checkAll();
@@ -86,9 +123,10 @@
   // tabindex -1 if not), and display equations wider than the column.
   const scrolls = (el) => el.scrollWidth > el.clientWidth || el.scrollHeight > el.clientHeight;
   parts.add("pre, .nboutput > .output_area, .cell_output > .output, .jp-RenderedHTMLCommon, "
-            + ".pst-scrollable-table-container", (el) => { el.tabIndex = scrolls(el) ? 0 : -1; });
+            + ".pst-scrollable-table-container", (el) => { el.tabIndex = scrolls(el) ? 0 : -1; },
+            (el) => { el.tabIndex = 0; });
   parts.add('mjx-container[display="true"]', (box) => {
     if (box.scrollWidth > box.clientWidth) box.tabIndex = 0;
     else box.removeAttribute("tabindex");
-  });
+  }, (box) => { box.tabIndex = 0; });
 })();

@@ -33,7 +33,7 @@ import pytest
 import yaml
 from book_pages import (HARMLESS_CONSOLE_ERRORS, HARMLESS_EXTERNAL_REQUESTS,
                         HARMLESS_PAGE_ERRORS, LAPTOP, PAGES, PHONE, SCHEMES, SEARCH_WORD,
-                        SECTIONS, Tab, harmless as _harmless)
+                        SECTIONS, HANG_MS, PARTS_MEASURED, Tab, harmless as _harmless)
 from conftest import HTML, ROOT, SCREENSHOTS
 
 
@@ -869,8 +869,9 @@ def test_the_performance_tables_are_cards_on_a_phone_and_tables_on_a_laptop(tabs
 
 # ------------------------------------------- layout, a section at a time --
 # dq8.css lets the browser skip the layout of the top-level sections out of
-# view, and dq8.js (DQ8Parts) reads sizes one section per task, in place of
-# the theme's whole-page pass (book/performance.md: no task over 200 ms).
+# view, and dq8.js (DQ8Parts) reads sizes one section per task, only in the
+# sections rendered, in place of the theme's whole-page pass
+# (book/performance.md: no task over 200 ms).
 
 _STOPS_JS = """() => {
   const scrolls = el => el.scrollWidth > el.clientWidth || el.scrollHeight > el.clientHeight;
@@ -892,57 +893,108 @@ _STOPS_JS = """() => {
 }"""
 
 
-def _parts_checked(page):
-    """Waits until DQ8Parts has no section left to check (a guard: HANG_MS)."""
-    page.wait_for_function("() => !DQ8Parts.running && DQ8Parts.pending.size === 0")
-
-
 @pytest.mark.parametrize("viewport", [LAPTOP, PHONE], ids=["laptop", "phone"])
 def test_what_scrolls_sideways_gets_a_keyboard_stop_section_by_section(tabs, viewport):
     """The theme's rule (a stop for each code block, output and table that
     scrolls, -1 for the rest) and the display equations wider than the
-    column, kept by dq8.js a section at a time, on the lesson at both widths;
-    and the theme's own whole-page pass found and left out."""
+    column, kept by dq8.js a section at a time, on the lesson at both widths,
+    every section rendered (as each is once the reader reaches it); and the
+    theme's own whole-page pass found and left out."""
     lesson = _page("dq8_optimization_based_robot_control")
-    page = tabs(lesson, viewport).page
+    tab = tabs(lesson, viewport)
+    page = tab.page
     assert page.evaluate("DQ8Parts.replacedThemeTabStops"), (
         "dq8.js did not find pydata-sphinx-theme's tab-stop pass (its load listener naming "
         "'.pst-scrollable-table-container'): the theme changed; find its pass again, or every "
         "change to the page lays all of it out again (book/performance.md)")
-    _parts_checked(page)
-    state = page.evaluate(_STOPS_JS)
+    with tab.every_section_rendered():
+        state = page.evaluate(_STOPS_JS)
     assert state["scrolling"] > 0, f"nothing on the lesson scrolls at {viewport['width']} px: {state}"
     assert not state["wrong"], (
         f"{_where(lesson)} at {viewport['width']} px: {len(state['wrong'])} of {state['checked']} "
         f"elements have the wrong keyboard stop:\n" + "\n".join(state["wrong"][:8]))
 
 
-def test_sections_out_of_view_are_skipped_and_a_change_there_is_checked(browser, site):
-    """A section far below the view is not laid out (content-visibility), and
-    a block that starts to scroll there (the page changed) gets its stop."""
-    tab = Tab(browser, site, _page("dq8_optimization_based_robot_control"), LAPTOP)
+# Records every size read (what a "does it scroll" check reads) made inside a
+# top-level section whose contents the browser is skipping: each such read
+# lays that section out, the work content-visibility saves.
+_SIZE_READS_INIT = """
+window.dq8SizeReads = {inSkipped: [], inShown: 0};
+const part = (el) => el.closest && el.closest('%s');
+const isSkipped = (section) => !section.firstElementChild?.checkVisibility({contentVisibilityAuto: true});
+for (const [proto, names] of [[Element.prototype, ['scrollWidth', 'scrollHeight', 'clientWidth', 'clientHeight']],
+                              [HTMLElement.prototype, ['offsetWidth', 'offsetHeight']]]) {
+  for (const name of names) {
+    const read = Object.getOwnPropertyDescriptor(proto, name).get;
+    Object.defineProperty(proto, name, {configurable: true, get() {
+      const section = part(this);
+      if (section && isSkipped(section)) dq8SizeReads.inSkipped.push(`${name} of <${this.tagName.toLowerCase()}> in #${section.id}`);
+      else if (section) dq8SizeReads.inShown += 1;
+      return read.call(this);
+    }});
+  }
+}
+""" % SECTIONS
+
+_CANDIDATES = ("pre, .nboutput > .output_area, .cell_output > .output, .jp-RenderedHTMLCommon, "
+               ".pst-scrollable-table-container")
+
+
+def test_sections_out_of_view_are_not_measured_until_shown_and_a_change_there_is_checked(browser, site):
+    """A reader loads the lesson and scrolls to its first replay: the
+    sections far from the view are not laid out (content-visibility), no
+    script reads a size inside them, and what might scroll there is a
+    keyboard stop until the section is shown; a block added there is checked
+    once the reader reaches it (a stop if it scrolls, -1 if not)."""
+    context = browser.new_context(viewport=LAPTOP, service_workers="block")
+    context.add_init_script(_SIZE_READS_INIT)
+    context.route("**/*", lambda route: route.continue_() if route.request.url.startswith(site)
+                  else route.abort("blockedbyclient"))
     try:
-        page = tab.page
-        page.evaluate("() => scrollTo(0, 0)")
-        _parts_checked(page)
-        state = page.evaluate("""(sections) => {
+        page = context.new_page()
+        page.set_default_timeout(HANG_MS)
+        page.goto(f"{site}/{_page('dq8_optimization_based_robot_control')}.html", wait_until="load")
+        page.evaluate("() => document.querySelector('div.dq8-replay').scrollIntoView({block: 'center'})")
+        page.wait_for_function("() => document.querySelector('div.dq8-replay').dq8Player?.rendered > 0")
+        page.wait_for_function(PARTS_MEASURED)
+        state = page.evaluate("""([sections, candidates]) => {
           const parts = [...document.querySelectorAll(sections)];
           const last = parts[parts.length - 1];
-          return {count: parts.length,
+          const waiting = parts.filter(p => DQ8Parts.waiting.has(p));
+          const unsure = waiting.flatMap(p => [...p.querySelectorAll(candidates)]);
+          return {count: parts.length, waiting: waiting.length,
                   auto: parts.every(p => getComputedStyle(p).contentVisibility === 'auto'),
-                  lastShown: last.querySelector('p').checkVisibility({contentVisibilityAuto: true})};
-        }""", SECTIONS)
+                  lastShown: last.querySelector('p').checkVisibility({contentVisibilityAuto: true}),
+                  unsure: unsure.length, notStops: unsure.filter(el => el.tabIndex !== 0).length,
+                  reads: dq8SizeReads};
+        }""", [SECTIONS, _CANDIDATES])
         assert state["count"] >= 5 and state["auto"], state
         assert not state["lastShown"], (
-            "the lesson's last section is laid out while the reader is at the top: "
+            "the lesson's last section is laid out while the reader is at its first replay: "
             f"content-visibility is not in effect ({state})")
+        assert state["reads"]["inShown"] > 0, f"no size was read in the sections shown: {state}"
+        assert not state["reads"]["inSkipped"], (
+            f"{len(state['reads']['inSkipped'])} sizes were read in sections the browser skips, "
+            "each laying its section out (book/performance.md): "
+            + "; ".join(state["reads"]["inSkipped"][:6]))
+        assert state["waiting"] >= state["count"] - 4 and state["unsure"] > 0, state
+        assert state["notStops"] == 0, (
+            f"{state['notStops']} of the {state['unsure']} blocks of the sections not yet shown "
+            "are not keyboard stops: until measured, each must be one")
+
         page.evaluate("""(sections) => {
           const parts = document.querySelectorAll(sections);
-          const pre = document.createElement('pre');
-          pre.id = 'dq8-test-wide';
-          pre.textContent = 'x'.repeat(2000);
-          parts[parts.length - 1].append(pre);
+          for (const [id, width] of [['dq8-test-wide', 2000], ['dq8-test-narrow', 5]]) {
+            const pre = document.createElement('pre');
+            pre.id = id;
+            pre.textContent = 'x'.repeat(width);
+            parts[parts.length - 1].append(pre);
+          }
         }""", SECTIONS)
-        page.wait_for_function("() => document.getElementById('dq8-test-wide').tabIndex === 0")
+        page.wait_for_function(PARTS_MEASURED)
+        stops = "() => ['dq8-test-wide', 'dq8-test-narrow'].map(id => document.getElementById(id).tabIndex)"
+        assert page.evaluate(stops) == [0, 0], "a block added to a section not shown is not a stop"
+        page.evaluate("() => document.getElementById('dq8-test-wide').scrollIntoView()")
+        page.wait_for_function(f"() => String(({stops})()) === '0,-1'")
     finally:
-        tab.close()
+        context.close()

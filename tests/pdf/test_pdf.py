@@ -6,8 +6,8 @@ headings are in it, no raw MyST, every exercise with its solution in the
 "Solutions" section at its chapter's end, every replay as its strip of
 keyframes with the address of its live page (and its QR code), every
 figure a vector drawing, one bibliography, every internal link landing on
-a destination of the PDF (each citation on its entry, read with pypdf), and a
-size within its budget (a count of bytes, not a time).
+a destination of the PDF (each citation on its entry; every link read
+with pypdf), and a size within its budget (a count of bytes, not a time).
 """
 import json
 import re
@@ -145,13 +145,6 @@ def test_every_exercise_is_in_the_pdf_with_its_solution_at_its_chapters_end():
         assert solved == sorted(solved), f"{chapter.notebook}: solutions out of order"
 
 
-def pdf_links():
-    """Every link annotation of the PDF: (page, url), from poppler's pdfinfo."""
-    listing = subprocess.run(["pdfinfo", "-url", str(PDF)], capture_output=True, text=True,
-                             check=True).stdout.splitlines()[1:]
-    return [(int(line.split()[0]), line.split()[-1]) for line in listing if line.strip()]
-
-
 def test_every_replay_is_a_strip_of_keyframes_with_its_live_address():
     text = flat(pdf_text())
     expected = {nb: len(replay_cells(nb)) for nb in NOTEBOOKS}
@@ -160,7 +153,7 @@ def test_every_replay_is_a_strip_of_keyframes_with_its_live_address():
     assert len(strips) == sum(expected.values()), \
         f"{len(strips)} strips in the PDF for {sum(expected.values())} replay cells"
     assert len(re.findall(r"Live replay: https:\s*//", text)) == len(strips)
-    linked = {url for _, url in pdf_links()}
+    linked = {url for _, url in links("/URI")}
     for notebook, count in expected.items():
         if count:
             page = notebook.relative_to(ROOT).with_suffix(".html").as_posix()
@@ -186,24 +179,24 @@ def pdf_reader():
     return pypdf.PdfReader(PDF)
 
 
-def internal_links():
-    """Every link of the PDF that stays in it: (page number, destination name)."""
-    links = []
+def links(kind):
+    """Every link of the PDF of one kind: "/GoTo" (within it: page number and
+    destination name) or "/URI" (leaving it: page number and address)."""
+    field = {"/GoTo": "/D", "/URI": "/URI"}[kind]
+    found = []
     for number, page in enumerate(pdf_reader().pages):
         for annotation in page.get("/Annots") or []:
             annotation = annotation.get_object()
             action = annotation.get("/A")
-            if annotation.get("/Subtype") == "/Link" and action is not None \
-                    and action.get_object().get("/S") == "/GoTo":
-                links.append((number, str(action.get_object()["/D"])))
-    return links
+            action = action.get_object() if action is not None else {}
+            if annotation.get("/Subtype") == "/Link" and action.get("/S") == kind:
+                found.append((number, str(action[field])))
+    return found
 
 
 def page_words(number):
-    """The words of one page (0-based), as pdftotext reads them."""
-    page = str(number + 1)
-    return flat(subprocess.run(["pdftotext", "-f", page, "-l", page, "-enc", "UTF-8", str(PDF), "-"],
-                               capture_output=True, text=True, check=True).stdout)
+    """The words of one page (0-based): pdftotext ends each page with a form feed."""
+    return flat(pdf_text().split("\f")[number])
 
 
 def test_every_internal_link_lands_on_a_destination_and_each_citation_on_its_entry():
@@ -211,8 +204,8 @@ def test_every_internal_link_lands_on_a_destination_and_each_citation_on_its_ent
     PDF's one bibliography must carry the anchor of every page's citations."""
     reader = pdf_reader()
     named = reader.named_destinations
-    links = internal_links()
-    missing = sorted({(name, page + 1) for page, name in links if name not in named})
+    internal = links("/GoTo")
+    missing = sorted({(name, page + 1) for page, name in internal if name not in named})
     assert not missing, (f"{len(missing)} internal links of the PDF go nowhere (destination, "
                          f"page): {missing[:8]}")
     # Each citation as LaTeX wrote it, \hyperlink{cite.PAGE:ID}{its text}, and
@@ -230,7 +223,7 @@ def test_every_internal_link_lands_on_a_destination_and_each_citation_on_its_ent
                                        bibliography, re.S):
         for anchor in ["cite." + key, *re.findall(r"\\hypertarget\{(cite\.[^}]+)\}", body)]:
             entries[anchor] = plain(label)
-    citations = [name for _, name in links if name.startswith("cite.")]
+    citations = [name for _, name in internal if name.startswith("cite.")]
     # (A citation broken across two lines is two links.)
     assert set(citations) == set(texts) and \
         len(citations) >= sum(len(re.findall(r"\\hyperlink\{" + re.escape(key) + "\\}", tex))
