@@ -10,7 +10,8 @@ as a Gradescope programming assignment's autograder. It holds:
   deadsnakes archive, as on 22.04, whose 3.10 has no wheels of the pins),
   and in a virtual environment exactly the packages a submission may import
   (``manifest.PACKAGES``, pinned as in the course's ``requirements.txt``),
-  the ones the local sandbox shows;
+  the ones the local sandbox shows; then matplotlib's font list for every
+  grading (``autograder fonts``: ``FONT_LIST``);
 - ``run_autograder``: run for each submission: grades
   ``/autograder/submission`` and writes ``/autograder/results/results.json``
   in Gradescope's format, one test per criterion;
@@ -54,6 +55,10 @@ HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "sphere_row
 #: venv, the runs' Python. All else (the grader in source/, the submission,
 #: results/, submission_metadata.json with the students' names) is root's.
 OPEN = ("venv",)
+#: matplotlib's font list as the runs see the fonts, built once by setup.sh
+#: (``autograder fonts``) in source/: without it, every grading builds it
+#: again in a run of its own (about 3.5 s here, twice that on half a CPU).
+FONT_LIST = "font-list.json"
 
 STUB_INIT = '''"""The DQ8 homework's grader, alone: this bundle has none of the course's
 robot models (a submission brings its own ``robots`` package)."""
@@ -99,6 +104,10 @@ echo "setup.sh: $("$PYTHON" -V 2>&1) ($(command -v "$PYTHON"))"
 "$PYTHON" -m venv "$ROOT/venv"
 "$ROOT/venv/bin/python" -m pip install --quiet --upgrade pip
 "$ROOT/venv/bin/python" -m pip install --quiet -r requirements.txt
+# matplotlib's font list, built once for every grading (a grading without
+# it builds its own: a few seconds of each submission's time).
+(cd "$ROOT/source/grader" && "$ROOT/venv/bin/python" -m robots.homework.autograder fonts --root "$ROOT") ||
+    echo "setup.sh: no font list built here: each grading will build its own"
 """
 
 RUN = """#!/usr/bin/env bash
@@ -235,6 +244,10 @@ def run(root, after_due_date=False):
     header = [f"isolation: {isolation.mode}: {isolation.description}"]
     if os.geteuid() == 0:
         close_to_others(root)
+    # For the instructor (Gradescope shows the autograder's stdout to them only).
+    fonts_from_setup = grade.load_font_list(root / "source" / FONT_LIST, isolation.mode)
+    print("font list: " + ("the one setup.sh built" if fonts_from_setup else
+                           "built for this grading (setup.sh built none for this isolation)"))
     if isolation.mode == "none":
         # Never run a submission as root without isolation.
         reason = (f"not graded: the autograder cannot isolate a submission in this "
@@ -258,6 +271,20 @@ def run(root, after_due_date=False):
     return report
 
 
+def fonts(root):
+    """Build the font list for the runs of this machine into
+    ``root/source/FONT_LIST`` (setup.sh does, once)."""
+    isolation = sandbox.detect()
+    if isolation.mode == "none":
+        sys.exit(f"no font list: the autograder cannot isolate a run here "
+                 f"({isolation.description})")
+    mode = grade.save_font_list(Path(root) / "source" / FONT_LIST,
+                                sandbox.Sandbox(isolation=isolation))
+    if mode is None:
+        sys.exit("no font list: its run gave none")
+    print(f"wrote the font list for the isolation {mode}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(
         prog="python -m robots.homework.autograder",
@@ -277,7 +304,14 @@ def main(argv=None):
         command.add_argument("--after-due-date", action="store_true",
                              help="show the criteria on the grader's hidden inputs "
                                   "only after the due date")
+    font_list = commands.add_parser("fonts", help="build matplotlib's font list for "
+                                                  "every grading (setup.sh does)")
+    font_list.add_argument("--root", type=Path, default=Path(
+        os.environ.get("DQ8_AUTOGRADER_ROOT", "/autograder")),
+        help="Gradescope's folder (default: /autograder)")
     args = parser.parse_args(argv)
+    if args.command == "fonts":
+        return fonts(args.root)
     if args.command == "build":
         try:
             archive = build(args.folder, args.after_due_date)

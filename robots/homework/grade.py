@@ -52,6 +52,7 @@ import numpy as np
 
 from . import geometry as hw
 from . import manifest, rubric, sandbox, submissions
+from .runner import FONT_LIST as FONT_LIST_NAME
 
 #: Wall-clock limit of each of the three runs [s]: a guard against a run that
 #: never ends; the reference needs a few seconds alone, a minute on a loaded
@@ -223,15 +224,48 @@ def font_list(box, time_limit):
         return _font_lists[box.mode]
 
 
+def _is_font_list(found):
+    """A font list as runner.built_font_list gives it: matplotlib's file name
+    for it (nothing else: the runner writes it under that name) and its text."""
+    return isinstance(found, dict) and isinstance(found.get("name"), str) \
+        and FONT_LIST_NAME.fullmatch(found["name"]) is not None \
+        and isinstance(found.get("text"), str)
+
+
+def save_font_list(path, box, time_limit=DEFAULT_TIME_LIMIT):
+    """Build the font list as the runs of ``box`` see the fonts and write it
+    to ``path`` under its isolation mode (the Gradescope image does this
+    once, at setup: autograder.py). Returns the mode, or None if no list
+    could be built."""
+    found = font_list(box, time_limit)
+    if found is None:
+        return None
+    Path(path).write_text(json.dumps({box.mode: found}))
+    return box.mode
+
+
+def load_font_list(path, mode):
+    """The font list saved at ``path`` for the isolation ``mode``, made the
+    one the runs of that mode are given (no run of this process builds it
+    again); False if there is none for that mode (no file, or a machine that
+    isolated otherwise at setup)."""
+    try:
+        found = json.loads(Path(path).read_text()).get(mode)
+    except (OSError, ValueError, AttributeError):
+        return False
+    if not _is_font_list(found):
+        return False
+    with _font_lock:
+        _font_lists[mode] = found
+    return True
+
+
 def _built_font_list(box, folder, time_limit):
     (folder / "submission").mkdir()
     _, conversation = _run_with_conversation(box, "fonts", folder / "submission", folder / "run",
                                              time_limit, lambda conversation: conversation.open())
     found = (conversation.first or {}).get("values")
-    if isinstance(found, dict) and isinstance(found.get("name"), str) \
-            and isinstance(found.get("text"), str):
-        return found
-    return None
+    return found if _is_font_list(found) else None
 
 
 def public_inputs():

@@ -48,7 +48,7 @@ def on(machine, command, environment=None, **options):
     prefix, own, _ = MACHINES[machine]
     env = dict(os.environ, **own, **(environment or {}))
     return subprocess.run(prefix + command, env=env, capture_output=True, text=True,
-                          cwd=ROOT, **options)
+                          **{"cwd": ROOT, **options})
 
 
 def token():

@@ -4,13 +4,15 @@
   the upload steps, and exactly the packages the local sandbox shows.
 - Its setup.sh, on simulated Ubuntu 22.04 and 24.04 images (commands
   stubbed: apt-get, add-apt-repository, the image's Pythons), finds a
-  Python >= 3.11 or installs 3.12, and installs the bundle's list.
+  Python >= 3.11 or installs 3.12, installs the bundle's list, and builds
+  matplotlib's font list (or, if it cannot, says so and goes on).
 - Its run_autograder grades a submission in a simulated /autograder layout
   (a temporary folder, named by DQ8_AUTOGRADER_ROOT) on each machine the
   grader may find (isolation_kit.MACHINES): the reference gets every point,
   the isolation is named in the output and in extra_data, and a process the
   submission leaves behind cannot rewrite results.json. Where nothing can
-  isolate a run, nothing is graded.
+  isolate a run, nothing is graded. The font list built at setup on
+  Gradescope's machine is the one a grading uses, and nothing else is.
 """
 import json
 import os
@@ -130,6 +132,7 @@ PYTHON_STUB = STUB + """case "$1" in
         /usr/bin/mkdir -p "$3/bin"
         printf '%s\\n' '#!/bin/bash' 'echo "venv-python $*" >> "$LOG"' \\
           'if [ "$5" = -r ]; then /usr/bin/cat "$6" >> "$LOG.requirements"; fi' \\
+          'if [ "$3" = fonts ] && [ -n "$FONTS_FAIL" ]; then exit 3; fi' \\
           > "$3/bin/python"
         /usr/bin/chmod +x "$3/bin/python"
       fi ;;
@@ -168,14 +171,15 @@ def image(tmp_path, bundle, pythons):
     return root, bin_folder
 
 
-def run_setup(root, bin_folder):
+def run_setup(root, bin_folder, fonts_fail=False):
     log = bin_folder.parent / "log"
     result = subprocess.run(["/bin/bash", str(root / "source" / "setup.sh")],
                             capture_output=True, text=True, timeout=120,
                             env={"PATH": str(bin_folder), "LOG": str(log),
                                  "BIN": str(bin_folder),
                                  "TEMPLATE": str(bin_folder.parent / "python-template"),
-                                 "DQ8_AUTOGRADER_ROOT": str(root)})
+                                 "DQ8_AUTOGRADER_ROOT": str(root),
+                                 **({"FONTS_FAIL": "1"} if fonts_fail else {})})
     assert result.returncode == 0, result.stdout + result.stderr
     requirements = Path(str(log) + ".requirements")
     return (result.stdout, log.read_text().splitlines(),
@@ -194,6 +198,7 @@ def test_setup_on_ubuntu_22_04_installs_python_3_12(tmp_path, bundle):
     assert not any(line.startswith(("python3 -m venv", "python3.10 -m venv")) for line in log)
     assert "is too old for the pins" in out and "Python 3.12" in out
     assert requirements == texts_of(bundle)["requirements.txt"]
+    assert f"venv-python -m robots.homework.autograder fonts --root {root}" in log
 
 
 def test_setup_on_ubuntu_24_04_uses_its_own_python(tmp_path, bundle):
@@ -206,6 +211,18 @@ def test_setup_on_ubuntu_24_04_uses_its_own_python(tmp_path, bundle):
     assert requirements == texts_of(bundle)["requirements.txt"]
     assert any(line == f"venv-python -m pip install --quiet -r requirements.txt"
                for line in log)
+    # Last, matplotlib's font list for every grading, built by the grader.
+    assert log[-1] == f"venv-python -m robots.homework.autograder fonts --root {root}"
+
+
+def test_setup_succeeds_without_a_font_list_and_says_so(tmp_path, bundle):
+    """The font list only saves time: if it cannot be built at setup (an
+    image that isolates otherwise), the image is built all the same and each
+    grading builds its own."""
+    root, bin_folder = image(tmp_path, bundle, {"python3": "3.12.3", "python3.12": "3.12.3"})
+    out, log, _ = run_setup(root, bin_folder, fonts_fail=True)
+    assert log[-1] == f"venv-python -m robots.homework.autograder fonts --root {root}"
+    assert "no font list built here: each grading will build its own" in out
 
 
 # ---------------------------------------------------------- run_autograder --
@@ -236,6 +253,8 @@ def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, m
                for test in results["tests"]), results
     assert results["score"] == len(ALL)
     assert "WITHOUT the sandbox" not in results["output"]
+    assert "font list: built for this grading" in result.stdout     # none saved at setup
+    assert "font list" not in results["output"]                     # for the instructor only
     # Gradescope's format: these keys on every test.
     for test in results["tests"]:
         assert {"name", "score", "max_score", "output", "visibility"} <= set(test)
@@ -244,6 +263,36 @@ def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, m
     for path in root.iterdir():
         assert stat.S_IMODE(path.stat().st_mode) & 0o007 == 0, path
     assert stat.S_IMODE(root.stat().st_mode) & 0o007 == 0o001
+
+
+@pytest.mark.grading
+def test_the_font_list_setup_builds_is_the_one_each_grading_uses(bundle, tmp_path):
+    """On Gradescope's machine, ``autograder fonts`` (setup.sh's last step)
+    saves matplotlib's font list as its runs see the fonts; a grading then
+    gives it to every run and builds none, with the same full marks. A file
+    for another isolation, or not a font list, is not used."""
+    machine = "Docker without CAP_SYS_ADMIN"
+    mode = MACHINES[machine][2]
+    root = layout(tmp_path / "autograder", bundle)
+    reference(root / "submission")
+    made = on(machine, [sys.executable, "-m", "robots.homework.autograder", "fonts",
+                        "--root", str(root)], timeout=600, cwd=root / "source" / "grader")
+    assert made.returncode == 0, made.stdout + made.stderr
+    saved = json.loads((root / "source" / autograder.FONT_LIST).read_text())
+    assert list(saved) == [mode] and saved[mode]["name"].startswith("fontlist-v")
+    assert json.loads(saved[mode]["text"])["ttflist"], "a font list without fonts"
+    result = run_autograder(root, machine)
+    assert result.returncode == 0, result.stderr
+    assert "font list: the one setup.sh built" in result.stdout
+    assert graded(root)["score"] == len(ALL)
+    # What is not a font list of this isolation is left alone.
+    for other in ({"bubblewrap": saved[mode]},
+                  {mode: {"name": "../../../etc/passwd", "text": "x"}},
+                  {mode: "fontlist-v390.json"}):
+        (root / "source" / autograder.FONT_LIST).write_text(json.dumps(other))
+        assert not grade.load_font_list(root / "source" / autograder.FONT_LIST, mode), other
+    (root / "source" / autograder.FONT_LIST).write_text("{not json")
+    assert not grade.load_font_list(root / "source" / autograder.FONT_LIST, mode)
 
 
 LEFT_BEHIND = '''import os as _os
