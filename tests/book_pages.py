@@ -115,6 +115,42 @@ PARTS_MEASURED = ("() => !window.DQ8Parts || (!DQ8Parts.running && DQ8Parts.pend
                   " && [...DQ8Parts.waiting].every(unit => !unit.firstElementChild"
                   "?.checkVisibility({contentVisibilityAuto: true})))")
 
+#: Until the browser renders the element (its top-level section no longer
+#: skipped), scrolls that section into view, a frame at a time: the
+#: sections above it may take their real heights meanwhile and move it.
+_TO_ITS_SECTION = """async (el) => {
+  const section = el.closest('%s');
+  const frame = () => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
+  for (let i = 0; section && i < 50 && !el.checkVisibility({contentVisibilityAuto: true}); i++) {
+    section.scrollIntoView();
+    await frame();
+  }
+}""" % SECTIONS
+#: After two frames: the element is rendered and in the view.
+_IN_VIEW = """async (el) => {
+  await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
+  const box = el.getBoundingClientRect();
+  return el.checkVisibility({contentVisibilityAuto: true}) && box.bottom > 0 && box.top < innerHeight;
+}"""
+
+
+def reach(locator):
+    """Scroll ``locator`` into view as a reader comes to it: through its
+    top-level section, which the browser renders as it comes into view, and
+    then to the element, until it is rendered in the view. (A script's
+    scroll straight to an element in a section the browser skips lands
+    where the element would be, but the section may stay skipped at its
+    placeholder height: another section is painted there, and a click lands
+    on that. Seen under load: a fold's button clicked, the fold still
+    closed.)"""
+    for _ in range(10):
+        locator.evaluate(_TO_ITS_SECTION)
+        locator.scroll_into_view_if_needed()
+        if locator.evaluate(_IN_VIEW):
+            return
+    raise AssertionError(f"{locator} could not be brought into view and rendered")
+
+
 #: How long a page may take to load, typeset or draw before the test calls
 #: it a hang [ms]. A guard, not a time anything must take (issue 27): on a
 #: loaded 2-core machine the lesson took over 20 s to load.

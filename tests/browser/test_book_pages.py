@@ -33,7 +33,7 @@ import pytest
 import yaml
 from book_pages import (HARMLESS_CONSOLE_ERRORS, HARMLESS_EXTERNAL_REQUESTS,
                         HARMLESS_PAGE_ERRORS, LAPTOP, PAGES, PHONE, SCHEMES, SEARCH_WORD,
-                        SECTIONS, HANG_MS, PARTS_MEASURED, Tab, harmless as _harmless)
+                        SECTIONS, HANG_MS, PARTS_MEASURED, Tab, harmless as _harmless, reach)
 from conftest import HTML, ROOT, SCREENSHOTS
 
 
@@ -652,7 +652,7 @@ def test_a_citation_lands_on_the_lessons_own_reference_list(browser, site):
     tab = Tab(browser, site, lesson, LAPTOP)
     try:
         link = tab.page.locator("article.bd-article span.bibtex-citation a").first
-        link.scroll_into_view_if_needed()
+        reach(link)
         link.click()
         tab.page.wait_for_url(re.compile(r"#"))
         assert urlsplit(tab.page.url).path == urlsplit(tab.url).path, f"the citation left for {tab.page.url}"
@@ -688,7 +688,7 @@ def test_the_starter_zip_downloads_from_section_9_and_the_solutions_page(browser
         if suffix.startswith("dq8_"):
             section = link.first.evaluate("a => a.closest('section[id]').querySelector('h2').textContent")
             assert "Homework" in section, f"the lesson's starter link is under {section!r}, not section 9"
-        link.first.scroll_into_view_if_needed()
+        reach(link.first)
         with tab.page.expect_download() as download:
             link.first.click()
         path = download.value.path()
@@ -800,7 +800,7 @@ def test_a_search_result_lands_on_its_section_with_the_word_highlighted(browser,
         tab.page.wait_for_function(
             "(id) => { const r = document.getElementById(id).getBoundingClientRect();"
             " return r.top < innerHeight && r.bottom > 0; }", arg=fragment)
-        tab.page.locator(f"[id='{fragment}'] span.highlighted").first.scroll_into_view_if_needed()
+        reach(tab.page.locator(f"[id='{fragment}'] span.highlighted").first)
         SCREENSHOTS.mkdir(parents=True, exist_ok=True)
         tab.page.screenshot(path=str(SCREENSHOTS / "search-result-landing.png"))
         assert not tab.page_errors, tab.page_errors
@@ -845,7 +845,9 @@ _TABLE_WORDS_JS = r"""
 
 @pytest.mark.parametrize("file", PAGES)
 def test_phone_tables_wrap_between_words_and_fit(tabs, file):
-    state = tabs(file, PHONE).page.evaluate(_TABLE_WORDS_JS)
+    tab = tabs(file, PHONE)
+    with tab.every_section_rendered():      # each table as the reader finds it
+        state = tab.page.evaluate(_TABLE_WORDS_JS)
     assert not state["problems"], (f"{_where(file)} at {PHONE['width']} px:\n"
                                    + "\n".join(dict.fromkeys(state["problems"])))
 
@@ -853,16 +855,21 @@ def test_phone_tables_wrap_between_words_and_fit(tabs, file):
 def test_the_performance_tables_are_cards_on_a_phone_and_tables_on_a_laptop(tabs):
     file = _page("book/performance")
     phone, laptop = tabs(file, PHONE), tabs(file, LAPTOP)
-    assert phone.page.evaluate(_TABLE_WORDS_JS)["stacked"] >= 2, \
-        "the performance page's wide tables are not laid out as cards on a phone"
-    assert laptop.page.evaluate(_TABLE_WORDS_JS)["stacked"] == 0, "tables are cards on a laptop"
+    # Each table as it is once the reader reaches it (a table of a section
+    # the browser skips is measured when that section is shown: dq8.js).
+    with phone.every_section_rendered():
+        assert phone.page.evaluate(_TABLE_WORDS_JS)["stacked"] >= 2, \
+            "the performance page's wide tables are not laid out as cards on a phone"
+    with laptop.every_section_rendered():
+        assert laptop.page.evaluate(_TABLE_WORDS_JS)["stacked"] == 0, \
+            "tables are cards on a laptop"
     # Each card's cells show their column's heading.
     labelled = phone.page.evaluate(
         "() => [...document.querySelectorAll('table.dq8-stacked td:not(:first-child)')]"
         ".every(td => td.dataset.heading || !td.textContent.trim())")
     assert labelled, "a card's cell has no heading"
     table = phone.page.locator("table.dq8-stacked").first
-    table.scroll_into_view_if_needed()
+    reach(table)
     SCREENSHOTS.mkdir(parents=True, exist_ok=True)
     table.screenshot(path=str(SCREENSHOTS / "performance-table-phone.png"))
 

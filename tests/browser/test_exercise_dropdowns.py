@@ -6,7 +6,7 @@ leaving the place. Run ``make book`` first; ``make test`` does both."""
 import os
 
 import pytest
-from book_pages import CHROMIUM, CHROMIUM_ARGS, served
+from book_pages import CHROMIUM, CHROMIUM_ARGS, reach, served
 from conftest import HTML, LESSON as LESSON_NOTEBOOK, ROOT, SCREENSHOTS
 
 from robots import exercises
@@ -50,6 +50,7 @@ def test_solutions_are_hidden_until_clicked(lesson_page):
         solution = lesson_page.locator("div.solution.dropdown").nth(index)
         code = solution.locator("pre").first
         assert not code.is_visible(), f"solution {index + 1} is shown before it is asked for"
+        reach(solution)
         solution.locator("button.toggle-button").click()
         code.wait_for(state="visible", timeout=60_000)   # a hang guard, not a time
 
@@ -75,7 +76,7 @@ def test_a_solution_opens_from_anywhere_on_its_title_bar(lesson_page):
         solution = page.locator("div.solution.dropdown").nth(index)
         title = solution.locator("p.admonition-title")
         code = solution.locator("pre").first
-        title.scroll_into_view_if_needed()
+        reach(title)
         parts = title.evaluate(_TITLE_PARTS_JS)
         assert parts["link"], f"solution {index + 1}: its title has no link text to click"
         for part in ("link", "words", "padding"):

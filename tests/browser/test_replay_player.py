@@ -33,7 +33,7 @@ import re
 
 import pytest
 from book_pages import (HARMLESS_CONSOLE_ERRORS, HARMLESS_PAGE_ERRORS, LAPTOP, PAGES,
-                        JupyterServer, harmless)
+                        JupyterServer, harmless, reach)
 from conftest import HTML, SCREENSHOTS
 
 from robots.replay import MAX_DATA_BYTES, MAX_SWEEP_BYTES
@@ -162,7 +162,7 @@ def test_each_replay_is_drawn_and_has_a_text_alternative(tabs, file):
     problems = list(tab.ready_problems)
     for k in range(_replays(tab).count()):
         div = _replays(tab).nth(k)
-        div.scroll_into_view_if_needed()
+        reach(div)
         pixels = _pixels(tab, k)
         if not pixels["webgl2"]:
             problems.append(f"{_where(file, k)}: no WebGL 2 context")
@@ -246,7 +246,7 @@ def _check_playback(tab, file, k):
     Play on the page's own clock, until the frame has moved on."""
     problems = []
     div = _replays(tab).nth(k)
-    div.scroll_into_view_if_needed()
+    reach(div)
     interval = float(div.get_attribute("data-interval-ms"))
     frames = int(div.get_attribute("data-frames"))
     duration = float(div.get_attribute("data-duration-s"))
@@ -332,7 +332,7 @@ async (div) => {
 def test_play_never_shows_a_frame_before_the_one_it_started_from(tabs, file):
     tab = tabs(file)
     div = _replays(tab).first
-    div.scroll_into_view_if_needed()
+    reach(div)
     shown = tab.page.evaluate(_EARLY_FRAMES_JS, div.element_handle())
     assert shown and min(shown) >= 5, f"Play from frame 5 showed frames {shown[:8]}"
 
@@ -345,7 +345,7 @@ def test_a_drag_and_the_keyboard_turn_the_view(tabs, file):
     for k in range(_replays(tab).count()):
         div = _replays(tab).nth(k)
         canvas = div.locator("canvas.dq8-replay-canvas")
-        div.scroll_into_view_if_needed()
+        reach(div)
         div.locator("button.dq8-replay-reset").click()
         home = _pixels(tab, k)
         box = canvas.bounding_box()
@@ -436,7 +436,7 @@ def test_screenshots_of_every_replay_in_light_and_dark_mode(tabs, file):
             _dark(tab)
         for k in range(_replays(tab).count()):
             div = _replays(tab).nth(k)
-            div.scroll_into_view_if_needed()
+            reach(div)
             pixels = _pixels(tab, k)
             brightness = sum(pixels["background"]) / 3
             if _state(tab, k)["palette"] != mode or (brightness < 128) != (mode == "dark"):
@@ -473,7 +473,7 @@ def _sweeps(tab):
     indices = [k for k, div in enumerate(_replays(tab).all()) if int(div.get_attribute("data-runs")) > 1]
     for k in indices:
         div = _replays(tab).nth(k)
-        div.scroll_into_view_if_needed()
+        reach(div)
         yield k, div
 
 
@@ -603,7 +603,7 @@ def test_the_plot_cursor_follows_play(tabs, file):
         if not tab.page.evaluate("(div) => !!div.dq8Player.plot", div.element_handle()):
             continue
         plots += 1
-        div.scroll_into_view_if_needed()
+        reach(div)
         records = tab.page.evaluate(_CURSOR_JS, [div.element_handle(), 1000])
         if len(records) < 5:
             problems.append(f"{_where(file, k)}: {len(records)} frames in 1 s of Play (manual clock)")
@@ -1025,7 +1025,7 @@ def _play_in_jupyterlab(browser, base, token):
         assert not problems, "\n".join(problems)
         # The keyboard is the replay's, not JupyterLab's: an arrow key turns the view.
         view = page.locator("div.dq8-replay").first.locator("canvas.dq8-replay-canvas")
-        view.scroll_into_view_if_needed()
+        reach(view)
         turned = _pixels(tab, 0)["checksum"]
         view.focus()
         page.keyboard.press("ArrowRight")
@@ -1033,7 +1033,7 @@ def _play_in_jupyterlab(browser, base, token):
         page.keyboard.press("0")
         # The sweep: the slider from the keyboard switches the run and the plot.
         sweep = page.locator("div.dq8-replay").nth(2)
-        sweep.scroll_into_view_if_needed()
+        reach(sweep)
         before = (_pixels(tab, 2)["checksum"],
                   page.evaluate(_PLOT_PIXELS_JS, sweep.element_handle())["checksum"])
         sweep.locator("input.dq8-replay-run-slider").focus()
