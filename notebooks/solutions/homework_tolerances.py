@@ -43,10 +43,8 @@ PLANE_TARGET_HALF_SIDE = 0.15
 #: homework's own targets [m]: (x min, x max), (z min, z max). They lie at
 #: most 0.194 m from p2, so the 0.2 m shaft can reach them through it. Why
 #: y = 0: there the shaft pivots about the incision. A target off that
-#: plane moves the line round p2 along the border, a motion the
-#: first-order VFI does not see, and a VFI on d_safe itself may then cross
-#: the border by more than CONSTRAINT_TOLERANCE; a margin on d_safe removes
-#: that (the solutions page shows it).
+#: plane moves the line round p2 along the border, where a first-order VFI
+#: may cross it by more than CONSTRAINT_TOLERANCE.
 SPHERE_TARGET_X = (0.41, 0.49)
 SPHERE_TARGET_Z = (0.01, 0.05)
 
@@ -104,19 +102,21 @@ CONSTRAINT_TOLERANCE = 3e-4
 #: finite time. Half a millimetre: a tenth of the entry sphere's radius.
 END_POINT_TOLERANCE = 5e-4
 
-#: Smoothness, part 1 (the cube) [rad/s]: the largest change of one joint
-#: velocity in one step of tau, the steps where a new target takes over
-#: left out (robots/homework/rubric.py, largest_velocity_step). Judged on
-#: the homework's targets. In the cube every face is approached while the
-#: VFI slows the tip down, so a smooth motion changes u little per step;
-#: a tip stopped at a face in a few steps does not.
-MAX_VELOCITY_STEP_CUBE = 0.3
-#: Smoothness, part 2 (the entry sphere) [rad/s], the same measure. Larger
-#: than in the cube: when the tip sweeps sideways, the shaft's line crosses
-#: p2 and meets the border on the other side while the tip still moves, and
-#: the sphere's row then starts to bind, a switch that puts a corner in u
-#: whatever the parameters; only its size depends on them.
-MAX_VELOCITY_STEP_SPHERE = 1.2
+#: Smoothness, both parts [rad/s]: no joint velocity may change by more
+#: than this within any SMOOTHNESS_WINDOW consecutive steps, the changes of
+#: each step summed (robots/homework/rubric.py, velocity_changes), the steps
+#: where a new target takes over left out. Judged on the homework's
+#: targets. A smooth motion changes u little in any short while; a joint
+#: slammed against a constraint, or chattering along a border, changes it
+#: by about a radian per second within a few steps. Why a window and not
+#: one step: in the entry sphere the shaft's row starts to bind while the
+#: tip still moves (the QP's active set switches), which puts one corner in
+#: u whatever the parameters; a single step cannot tell that corner from a
+#: slam, the steps around it can. The instructors' page gives the runs that
+#: set it.
+MAX_VELOCITY_CHANGE = 1.2
+#: The window of that measure: 5 steps of tau, 0.05 s.
+SMOOTHNESS_WINDOW = 5
 
 #: Each curve a figure must show has at least this many points: one per
 #: sample of the four 4 s segments (1601 samples; a curve of u has 1600).

@@ -90,19 +90,28 @@ def tip_jacobians(q):
     return tip, frames[-1][:3, 2], jacobian, axes
 
 
-def plane_rows(q, planes, vfi_gain):
+def plane_rows(q, planes, vfi_gain, at_flange=False):
     """The point-to-plane VFIs of the tip: one row ``-J_d qdot <= eta_d d`` per
-    plane ``(normal, offset)``, d = <tip, normal> - offset. Returns (W, w)."""
-    tip, _, jacobian, _ = tip_jacobians(q)
+    plane ``(normal, offset)``, d = <tip, normal> - offset. Returns (W, w).
+    ``at_flange``: the same rows for the flange (the shaft forgotten), a
+    mistake the grader names."""
+    tip, direction, jacobian, axes = tip_jacobians(q)
+    if at_flange:
+        tip = tip - SHAFT_LENGTH * direction
+        jacobian = jacobian - SHAFT_LENGTH * np.cross(axes.T, direction).T
     W = np.array([-(np.asarray(n) @ jacobian) for n, _ in planes])
     w = np.array([vfi_gain * (np.asarray(n) @ tip - offset) for n, offset in planes])
     return W, w
 
 
-def sphere_row(q, centre, radius, vfi_gain):
+def sphere_row(q, centre, radius, vfi_gain, axis=2):
     """The line-to-point VFI of the shaft's line: ``J_D qdot <= eta_d (r^2 - D)``,
-    D the squared distance from ``centre`` to the line. Returns (W, w), 1 row."""
-    tip, direction, jacobian, axes = tip_jacobians(q)
+    D the squared distance from ``centre`` to the line. Returns (W, w), 1 row.
+    ``axis``: the tip frame's axis the line runs along (2, z: the shaft; 0,
+    x: the lesson's planar shaft, a mistake the grader names)."""
+    frames = [np.eye(4)] + joint_frames(q)
+    tip, _, jacobian, axes = tip_jacobians(q)
+    direction = frames[-1][:3, axis]
     offset = np.asarray(centre) - tip
     v = np.cross(offset, direction)                     # |v| is the distance
     # dv/dq_i = -(dt/dq_i) x l + (p - t) x (z_i x l)
@@ -110,35 +119,6 @@ def sphere_row(q, centre, radius, vfi_gain):
     dv = -np.cross(jacobian.T, direction) + np.cross(offset, turning)
     J_D = 2.0 * dv @ v
     return J_D[None, :], np.array([vfi_gain * (radius ** 2 - v @ v)])
-
-
-def pose_matrix(v):
-    """4x4 matrix of a unit dual quaternion given as its 8 coefficients."""
-    w, x, y, z = v[:4]
-    rotation = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
-    # translation t = 2 d r*, as a quaternion product (its vector part)
-    r_conj = np.array([w, -x, -y, -z])
-    pose = np.eye(4)
-    pose[:3, :3] = rotation
-    pose[:3, 3] = 2 * quaternion_product(v[4:], r_conj)[1:]
-    return pose
-
-
-def quaternion_product(a, b):
-    a0, a1, a2, a3 = a
-    b0, b1, b2, b3 = b
-    return np.array([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
-                     a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
-                     a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0])
-
-
-def pose_difference(v, expected):
-    """Largest difference between a pose (8 coefficients) and a 4x4 matrix."""
-    return float(np.abs(pose_matrix(v)[:3] - expected[:3]).max())
 
 
 def cube_faces(centre, half_side):
@@ -151,10 +131,3 @@ def cube_faces(centre, half_side):
             point = np.asarray(centre) - half_side * normal
             faces.append((f"{name} {side}", normal, float(normal @ point)))
     return faces
-
-
-def cube_distances(tips, centre=CUBE_CENTRE, half_side=CUBE_HALF_SIDE):
-    """Signed distance of each tip to the faces of CUBE_FACE_NAMES, inside positive."""
-    low, high = np.asarray(centre) - half_side, np.asarray(centre) + half_side
-    return np.column_stack([column for axis in range(3) for column in
-                            (tips[:, axis] - low[axis], high[axis] - tips[:, axis])])

@@ -79,6 +79,31 @@ FILES = (
                  "the numbers you are graded with (do not edit)"),
 )
 
+#: What the grader judges, one criterion each, in the order of the report:
+#: (number, key, what it checks). Each part's criteria are judged on that
+#: part's runs alone, so that a mistake in one part costs nothing in the other.
+CRITERIA = (
+    (1, "model", "the VS050 model, with its 20 cm shaft: its pose and pose Jacobian "
+                 "agree with an independent DH computation"),
+    (2, "planes", "part 1: the six planes' normals point into the cube"),
+    (3, "plane_rows", "part 1: plane_constraint gives the six point-to-plane VFI rows"),
+    (4, "cube", "part 1: the tool tip never leaves the cube"),
+    (5, "cube_ends", "part 1: each segment ends at the cube's point nearest its target"),
+    (6, "plane_figures", "part 1: the script writes its two figures, of its own run"),
+    (7, "plane_smooth", "part 1: the control is smooth"),
+    (8, "sphere_row", "part 2: sphere_constraint gives the line-to-point VFI row"),
+    (9, "sphere", "part 2: the shaft enters the sphere and, once in, stays within 5 mm "
+                  "of p2, its nearest point to p2 on the physical shaft"),
+    (10, "sphere_targets", "part 2: each target is reached"),
+    (11, "sphere_figures", "part 2: the script writes its two figures, of its own run"),
+    (12, "sphere_smooth", "part 2: the control is smooth"),
+)
+#: The part each criterion judges (None: the model, both parts use it).
+PART_OF = {"model": None, **{key: "plane" for key in (
+    "planes", "plane_rows", "cube", "cube_ends", "plane_figures", "plane_smooth")},
+    **{key: "sphere" for key in ("sphere_row", "sphere", "sphere_targets",
+                                 "sphere_figures", "sphere_smooth")}}
+
 #: What a submission may import beyond the standard library (distribution,
 #: import name): the packages the Gradescope bundle installs and the only
 #: ones the local sandbox shows (with what they need).

@@ -181,6 +181,9 @@ class Session:
     def call_fkm(self, configurations):
         return floats([vec8(self.robot.fkm(q)) for q in configurations])
 
+    def call_jacobians(self, configurations):
+        return floats([self.robot.pose_jacobian(q) for q in configurations])
+
     def call_frames(self, configurations):
         return floats([[vec8(self.robot.raw_fkm(q, i)) for i in range(6)]
                        for q in configurations])
@@ -241,8 +244,11 @@ class Session:
                 answers.append({"error": describe(error, self.submission)})
         return answers
 
-    def call_figures(self):
-        return run_script(self.submission, self.part, self.figures)
+    def call_figures(self, gain, damping, vfi_gain):
+        """The part's script with --figures and the grader's parameters."""
+        arguments = ["--gain", repr(float(gain)), "--damping", repr(float(damping)),
+                     "--vfi-gain", repr(float(vfi_gain))]
+        return run_script(self.submission, self.part, self.figures, arguments)
 
 
 def serve(calls, channel, session):
@@ -282,9 +288,41 @@ def curves_of(ax):
     return [[None if not np.isfinite(v) else float(v) for v in y] for y in found]
 
 
-def run_script(submission, part, folder):
-    """``python SCRIPT --figures FOLDER``, as __main__, recording what each
-    saved figure shows: for each axes, the y values of each curve."""
+def saved_name(fname):
+    """The file name a figure was saved under, whatever ``savefig`` was
+    given: a path, a PathLike, a file object (by its name, or the file its
+    descriptor is open on), or None (a BytesIO: then the bytes tell)."""
+    if isinstance(fname, (str, os.PathLike)):
+        return Path(fname).name
+    try:
+        fname.flush()
+        return Path(os.readlink(f"/proc/self/fd/{fname.fileno()}")).name
+    except (AttributeError, OSError, ValueError, TypeError):
+        pass
+    name = getattr(fname, "name", None)
+    return Path(name).name if isinstance(name, str) else None
+
+
+def saved_bytes(fname):
+    """What a savefig into a BytesIO (or any buffer with getvalue) wrote."""
+    try:
+        value = fname.getvalue()
+    except (AttributeError, ValueError, TypeError):
+        return None
+    return value if isinstance(value, (bytes, bytearray)) else None
+
+
+def sha256(data):
+    import hashlib
+
+    return hashlib.sha256(data).hexdigest()
+
+
+def run_script(submission, part, folder, arguments=()):
+    """``python SCRIPT --figures FOLDER ARGUMENTS``, as __main__, recording
+    what each saved figure shows: for each axes, the y values of each curve,
+    under the file name it was saved as (or, for a buffer, the hash of its
+    bytes: a figure saved into a BytesIO and then written to the file)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -294,13 +332,18 @@ def run_script(submission, part, folder):
 
     def savefig(figure, fname, *args, **kwargs):
         result = original(figure, fname, *args, **kwargs)
-        if isinstance(fname, (str, os.PathLike)):
-            saved[Path(fname).name] = [curves_of(ax) for ax in figure.axes]
+        curves = [curves_of(ax) for ax in figure.axes]
+        name = saved_name(fname)
+        if name is not None:
+            saved[name] = curves
+        data = saved_bytes(fname)
+        if data is not None:
+            saved[f"sha256:{sha256(bytes(data))}"] = curves
         return result
 
     Figure.savefig = savefig
     script = submission / part["script"]
-    sys.argv = [str(script), "--figures", folder]
+    sys.argv = [str(script), "--figures", folder, *arguments]
     try:
         runpy.run_path(str(script), run_name="__main__")
     except SystemExit as end:
@@ -310,10 +353,9 @@ def run_script(submission, part, folder):
     for name in part["figures"]:
         path = Path(folder) / name
         if path.is_file():
-            with open(path, "rb") as handle:
-                head = handle.read(8)
-            files[name] = {"size": path.stat().st_size,
-                           "png": head == b"\x89PNG\r\n\x1a\n"}
+            data = path.read_bytes()
+            files[name] = {"size": len(data), "png": data[:8] == b"\x89PNG\r\n\x1a\n",
+                           "sha256": sha256(data)}
     return {"saved": saved, "files": files}
 
 
@@ -377,7 +419,7 @@ def run(request, channel):
     sys.path.insert(0, str(submission))
     part = None
     if request["kind"] != "model":
-        found = manifest.PARTS[request["kind"]]
+        found = manifest.PARTS[request.get("part") or request["kind"]]
         part = {"key": found.key, "module": found.module, "script": found.script,
                 "figures": [figure.name for figure in found.figures]}
     calls = os.fdopen(request["calls_fd"], "rb")

@@ -1,0 +1,79 @@
+"""Dual-quaternion arithmetic in plain numpy: a pose given as the 8
+coefficients of a unit dual quaternion (as ``vec8`` gives them) and its
+Jacobian, turned into what can be compared with a 4x4 matrix.
+
+Nothing here knows the VS050 or the homework's rows; the students'
+self-check carries this module as it is. The sign of a unit dual quaternion
+does not matter to any of these (x and -x are the same pose).
+"""
+import numpy as np
+
+
+def pose_matrix(v):
+    """4x4 matrix of a unit dual quaternion given as its 8 coefficients."""
+    w, x, y, z = v[:4]
+    rotation = np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    # translation t = 2 d r*, as a quaternion product (its vector part)
+    r_conj = np.array([w, -x, -y, -z])
+    pose = np.eye(4)
+    pose[:3, :3] = rotation
+    pose[:3, 3] = 2 * quaternion_product(v[4:], r_conj)[1:]
+    return pose
+
+
+def quaternion_product(a, b):
+    a0, a1, a2, a3 = a
+    b0, b1, b2, b3 = b
+    return np.array([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+                     a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+                     a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0])
+
+
+def pose_difference(v, expected):
+    """Largest difference between a pose (8 coefficients) and a 4x4 matrix."""
+    return float(np.abs(pose_matrix(v)[:3] - expected[:3]).max())
+
+
+def rotation_rates(x, J):
+    """The angular velocity per joint rate (3x6) of a pose given as a unit
+    dual quaternion's 8 coefficients ``x`` and its Jacobian ``J`` (8x6):
+    omega = 2 vec(r_dot r*), r the rotation (the sign of x does not matter)."""
+    r_conj = np.array([x[0], -x[1], -x[2], -x[3]])
+    return np.column_stack([2 * quaternion_product(J[:4, i], r_conj)[1:]
+                            for i in range(J.shape[1])])
+
+
+def translation_and_jacobian(x, J):
+    """The translation t = 2 D(x) P(x)* of a pose (8 coefficients) and its
+    Jacobian (3x6) from the pose's Jacobian J (8x6): DQ_Kinematics'
+    translation_jacobian, in plain numpy (the sign of x does not matter)."""
+    primary, dual = x[:4], x[4:]
+    conj = lambda a: np.array([a[0], -a[1], -a[2], -a[3]])  # noqa: E731
+    t = 2.0 * quaternion_product(dual, conj(primary))[1:]
+    Jt = np.column_stack([2.0 * (quaternion_product(J[4:, i], conj(primary))
+                                 + quaternion_product(dual, conj(J[:4, i])))[1:]
+                          for i in range(J.shape[1])])
+    return t, Jt
+
+
+def kinematics_problem(x, J, pose, jacobian, axes, tolerance):
+    """Why the pose ``x`` (8) and pose Jacobian ``J`` (8x6) of a model are
+    not the expected ``pose`` (4x4), tip translation Jacobian ``jacobian``
+    (3x6) and joint axes ``axes`` (3x6, the angular velocity per joint
+    rate), to ``tolerance``; or None."""
+    error = pose_difference(x, pose)
+    if not error <= tolerance:
+        return f"fkm(q) is off the VS050's tip pose by {error:.3g} (allowed {tolerance:g})"
+    error = float(np.abs(translation_and_jacobian(x, J)[1] - jacobian).max())
+    if not error <= tolerance:
+        return (f"pose_jacobian(q) is off: the tip's translation Jacobian it gives differs "
+                f"from the VS050's by {error:.3g} m/rad (allowed {tolerance:g})")
+    error = float(np.abs(rotation_rates(x, J) - axes).max())
+    if not error <= tolerance:
+        return (f"pose_jacobian(q) is off: the rotation it gives turns about other axes "
+                f"than the VS050's joints (off by {error:.3g} rad/rad, allowed {tolerance:g})")
+    return None
