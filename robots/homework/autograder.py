@@ -38,7 +38,7 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from . import grade, manifest, sandbox
+from . import fonts, grade, manifest, report as reports, sandbox
 
 HERE = Path(__file__).resolve().parent
 #: The modules of this package the bundle carries: those that grade, and this one.
@@ -193,7 +193,7 @@ def build(folder, after_due_date=False):
             ' --root "$ROOT" \n', ' --root "$ROOT"\n'), executable=True)
         _add(bundle, "requirements.txt", requirements())
         _add(bundle, "README.txt", README.format(
-            total=len(grade.CRITERIA), imports=textwrap.fill(
+            total=len(manifest.CRITERIA), imports=textwrap.fill(
                 f"Students may import only {imports_line()} and the standard "
                 f"library (what the bundle installs).", 76)))
         _add(bundle, "grader/robots/__init__.py", STUB_INIT)
@@ -245,7 +245,7 @@ def run(root, after_due_date=False):
     if os.geteuid() == 0:
         close_to_others(root)
     # For the instructor (Gradescope shows the autograder's stdout to them only).
-    fonts_from_setup = grade.load_font_list(root / "source" / FONT_LIST, isolation.mode)
+    fonts_from_setup = fonts.load_font_list(root / "source" / FONT_LIST, isolation.mode)
     print("font list: " + ("the one setup.sh built" if fonts_from_setup else
                            "built for this grading (setup.sh built none for this isolation)"))
     if isolation.mode == "none":
@@ -253,13 +253,13 @@ def run(root, after_due_date=False):
         reason = (f"not graded: the autograder cannot isolate a submission in this "
                   f"container ({isolation.description}); tell your instructor")
         report = {"submission": "submission", "warnings": [], "notes": [],
-                  "criteria": grade.all_failed(reason)}
-        grade.finish(report)
+                  "criteria": reports.all_failed(reason)}
+        reports.finish(report)
     else:
         try:
             report = grade.grade(root / "submission")
         except Exception as error:  # noqa: BLE001 - the student must get a result
-            report = grade.grader_failure("submission", error)
+            report = reports.grader_failure("submission", error)
         report["submission"] = "submission"
     # Every run's processes are dead by now (Sandbox.run returns only then):
     # nothing of the submission's can rewrite what is written next.
@@ -267,7 +267,7 @@ def run(root, after_due_date=False):
     written.write_text(json.dumps(results(report, header, isolation, after_due_date),
                                   indent=2))
     written.replace(out / "results.json")
-    print("\n".join(header + [grade.format_report(report)]))
+    print("\n".join(header + [reports.format_report(report)]))
     return report
 
 
@@ -278,8 +278,8 @@ def fonts(root):
     if isolation.mode == "none":
         sys.exit(f"no font list: the autograder cannot isolate a run here "
                  f"({isolation.description})")
-    mode = grade.save_font_list(Path(root) / "source" / FONT_LIST,
-                                sandbox.Sandbox(isolation=isolation))
+    mode = fonts.save_font_list(Path(root) / "source" / FONT_LIST,
+                                sandbox.Sandbox(isolation=isolation), grade.DEFAULT_TIME_LIMIT)
     if mode is None:
         sys.exit("no font list: its run gave none")
     print(f"wrote the font list for the isolation {mode}")

@@ -127,8 +127,11 @@ def load_tolerances(path=TOLERANCES):
     return module
 
 
-#: The modules of robots/homework that judge a submission: the Gradescope
-#: bundle (with autograder.py) and the students' self-check (check.py) carry
-#: these, and no other (the starter generator is not one).
-GRADER_MODULES = ("__init__.py", "manifest.py", "geometry.py", "rubric.py", "sandbox.py",
-                  "runner.py", "submissions.py", "grade.py")
+#: The modules of robots/homework that grade a submission: the Gradescope
+#: bundle carries these (with autograder.py), and no other (the starter
+#: generator is not one). The students' self-check carries far fewer
+#: (selfcheck.py): none that computes a VFI row or a step of the loop.
+GRADER_MODULES = ("__init__.py", "manifest.py", "geometry.py", "dualquat.py", "rubric.py",
+                  "rows.py", "figures.py", "report.py", "conversation.py", "inputs.py",
+                  "loop.py", "fonts.py", "runs.py", "criteria.py", "sandbox.py", "runner.py",
+                  "submissions.py", "grade.py")
