@@ -38,7 +38,8 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from . import fonts, grade, manifest, report as reports, sandbox
+from . import grade, manifest, report as reports, sandbox
+from .fonts import load_font_list, save_font_list
 
 HERE = Path(__file__).resolve().parent
 #: The modules of this package the bundle carries: those that grade, and this one.
@@ -245,7 +246,7 @@ def run(root, after_due_date=False):
     if os.geteuid() == 0:
         close_to_others(root)
     # For the instructor (Gradescope shows the autograder's stdout to them only).
-    fonts_from_setup = fonts.load_font_list(root / "source" / FONT_LIST, isolation.mode)
+    fonts_from_setup = load_font_list(root / "source" / FONT_LIST, isolation.mode)
     print("font list: " + ("the one setup.sh built" if fonts_from_setup else
                            "built for this grading (setup.sh built none for this isolation)"))
     if isolation.mode == "none":
@@ -278,7 +279,7 @@ def fonts(root):
     if isolation.mode == "none":
         sys.exit(f"no font list: the autograder cannot isolate a run here "
                  f"({isolation.description})")
-    mode = fonts.save_font_list(Path(root) / "source" / FONT_LIST,
+    mode = save_font_list(Path(root) / "source" / FONT_LIST,
                                 sandbox.Sandbox(isolation=isolation), grade.DEFAULT_TIME_LIMIT)
     if mode is None:
         sys.exit("no font list: its run gave none")

@@ -195,12 +195,12 @@ def trajectory(part_run, step, label):
     if why and why.startswith("not run:"):
         return None, why
     if why:
-        return None, f"the grader's run on {label} failed: {why}"
+        return None, f"the grader's run failed: {why}"
     try:
         q = array(values, "the grader's run")
     except ValueError as error:
         return None, str(error)
-    why = rubric.finite_problem(q, f"the grader's run on {label}")
+    why = rubric.finite_problem(q, "the grader's run")
     if why or q.shape != (hw.SAMPLES, 6):
         return None, why or f"the grader's run on {label} has shape {q.shape}"
     return q, None
@@ -221,17 +221,19 @@ def both_runs(part_run, hidden_targets, judge):
                                  ("hidden", "the grader's targets", hidden_targets)):
         q, why = trajectory(part_run, step, label)
         if why:
-            verdicts.append((False, why))
+            verdicts.append((False, label, why))
             continue
         why = approach_problem(part_run.kind, q, targets)
         passed, text = judge(q, targets)
         if passed and why:      # its own failure says more, when it has one
             passed, text = False, why
-        verdicts.append((passed, f"{label}: {text}"))
-    passed = all(ok for ok, _ in verdicts)
-    # A failure first: it is what the reader needs; the same reason once.
-    texts = [text for ok, text in sorted(verdicts, key=lambda v: v[0])]
-    return passed, "; ".join(dict.fromkeys(texts))
+        verdicts.append((passed, label, text))
+    passed = all(ok for ok, _, _ in verdicts)
+    if len({text for _, _, text in verdicts}) == 1 and not passed:
+        return False, f"on the homework's targets and on the grader's: {verdicts[0][2]}"
+    # A failure first: it is what the reader needs.
+    return passed, "; ".join(f"{label}: {text}" for _, label, text in
+                             sorted(verdicts, key=lambda v: v[0]))
 
 
 def check_cube(plane_run, inputs):

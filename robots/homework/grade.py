@@ -123,8 +123,9 @@ def grade(path, time_limit=DEFAULT_TIME_LIMIT, jobs=DEFAULT_JOBS, sandboxed=True
         kinematics = runs["model"].steps.get("kinematics")
         if kinematics is not None and not kinematics.get("ok"):
             text = str((kinematics.get("error") or {}).get("error", ""))
-            for run in (runs["plane"], runs["sphere"]):
-                run.model_failure = text or None
+            for kind, run in runs.items():
+                if kind != "model":
+                    run.model_failure = text or None
         checks = criteria.checks(runs, inputs)
         judged = []
         for number, key, description in manifest.CRITERIA:

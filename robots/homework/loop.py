@@ -71,9 +71,18 @@ def mistaken_rows(kind, q, shape, homework=None, own_gain=None):
                   "not its z axis, the VS050's shaft", own_rows(kind, q, shape, axis=0)[0])]
         ignored = ("it is for the homework's own sphere (p2, 5 mm), not the centre and "
                    "radius it was given")
-    if homework is not None:
-        wrong.append((ignored + ": build the row(s) from the arguments",
+    if homework is not None and kind == "plane":
+        wrong.append((ignored + ": build the rows from the planes argument",
                       own_rows(kind, q, dict(homework, vfi_gain=shape["vfi_gain"]))[0]))
+    elif homework is not None:
+        for words, replaced in (
+                (ignored, {"centre": homework["centre"], "radius": homework["radius"]}),
+                ("it is for the homework's own p2, not the centre it was given",
+                 {"centre": homework["centre"]}),
+                ("it is for the homework's 5 mm, not the radius it was given",
+                 {"radius": homework["radius"]})):
+            wrong.append((words + ": build the row from the arguments",
+                          own_rows(kind, q, dict(shape, **replaced))[0]))
     if own_gain is not None and own_gain != shape["vfi_gain"]:
         wrong.append((f"its VFI gain is {own_gain:g} (your DEFAULTS), not the vfi_gain "
                       f"{shape['vfi_gain']:g} it was given: use the argument",

@@ -72,9 +72,11 @@ def _unit(W, w):
 
 def _bound_mistakes(kind, W, w, eta, radius):
     """The natural mistakes of one VFI row's bound, as rows: (words, W, w)."""
+    flipped = ("W = +J_d where the VFI has -J_d" if kind == "plane"
+               else "W = -J_D where the VFI has +J_D")
     found = [
-        ("W has its sign flipped (W = +J_d where the VFI has -J_d, or the other way "
-         "round: the row then pushes the distance the wrong way)", -W, w),
+        (f"W has its sign flipped ({flipped}: the row then bounds the distance's rate the "
+         f"wrong way)", -W, w),
         ("w has its sign flipped (the bound must be +eta_d times the distance to the "
          "border, positive on the allowed side)", W, -w),
         ("its sign is flipped (W and w both): it asks the distance to shrink where it "
@@ -99,21 +101,41 @@ def _bound_mistakes(kind, W, w, eta, radius):
     return found
 
 
-def _bound_words(kind, w_found, w_own, eta, radius):
-    """Why a row whose W is right has another bound, in the homework's terms:
-    a margin on d_safe (what the bound implies), or just the numbers."""
-    shift = (w_own - w_found) / eta       # d_safe - d of the row, against the VFI's
+def _bound_words(kind, bounds, eta, radius):
+    """Why rows whose W is right have other bounds, in the homework's terms.
+
+    :param bounds: [(label, w found, scaled to the VFI row's |W|, w of the VFI)].
+    Every row's w a constant times the VFI's: another VFI gain; shifted by a
+    constant: a margin on d_safe (or, for the sphere, another radius).
+    """
+    found = np.array([w for _, w, _ in bounds])
+    own = np.array([w for _, _, w in bounds])
+    labels = ", ".join(label for label, _, _ in bounds)
+    shifts = (own - found) / eta          # d_safe - d of each row, against the VFI's
     if kind == "plane":
-        return (f"W is right but w is not eta_d d: it is eta_d (d - {1e3 * shift:.4g} mm), "
-                f"as if the face were {1e3 * shift:.4g} mm "
-                f"{'inside' if shift > 0 else 'outside'} the cube (a margin on d_safe; "
-                f"the homework's rows have d_safe = 0 on the faces given)")
-    safe = radius ** 2 - shift            # the D_safe the row implies
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratios = found / own
+        if len(bounds) > 1 and np.all(np.isfinite(ratios)) and np.ptp(ratios) <= 1e-6 * abs(
+                ratios[0]) and ratios[0] > 0:
+            return (f"the rows of {labels}: W is right but every w is {ratios[0]:.4g} times "
+                    f"eta_d d: the VFI gain in your rows is {ratios[0] * eta:.4g} where the "
+                    f"call gave {eta:.4g} (use the vfi_gain argument)")
+        if np.ptp(shifts) <= 1e-9:
+            side = "inside" if shifts[0] > 0 else "outside"
+            return (f"the rows of {labels}: W is right but w is eta_d (d - "
+                    f"{1e3 * shifts[0]:.4g} mm), as if each face were "
+                    f"{1e3 * abs(shifts[0]):.4g} mm {side} the cube: a margin on d_safe "
+                    f"(the homework's rows have d_safe = 0 on the planes given)")
+        return "; ".join(
+            f"the row of {label}: W is right but w / eta_d is {1e3 * w / eta:.4g} mm where the "
+            f"VFI's is the distance d = {1e3 * w_own / eta:.4g} mm" for label, w, w_own in bounds)
+    safe = radius ** 2 - shifts[0]            # the D_safe the row implies
     implied = (f"a safe radius of {1e3 * np.sqrt(safe):.4g} mm" if safe > 0
                else f"D_safe = {safe:.3g} m^2")
-    return (f"W is right but w is not eta_d (D_safe - D) with D_safe = radius^2: it implies "
-            f"{implied} where the call gave {1e3 * radius:.4g} mm (a margin on d_safe, "
-            f"or the wrong radius; the homework's row has d_safe = the radius given)")
+    return (f"the row of {labels}: W is right but w is not eta_d (D_safe - D) with D_safe = "
+            f"radius^2: it implies {implied} where the call gave {1e3 * radius:.4g} mm (a "
+            f"margin on d_safe, or the wrong radius or VFI gain; the homework's row has d_safe "
+            f"= the radius given)")
 
 
 def compare(found, own, labels, *, kind, eta, radius=None, tolerance, hypotheses=None):
@@ -142,37 +164,48 @@ def compare(found, own, labels, *, kind, eta, radius=None, tolerance, hypotheses
     if not unmatched and len(explained) == len(theirs):
         return None
     extra_hypotheses = hypotheses() if hypotheses is not None and unmatched else None
-    problems = []
-    for i in unmatched:
-        label, W, w = labels[i], own.W[i], own.w[i]
-        named = None
-        candidates = _bound_mistakes(kind, W, w, eta, radius)
+    named, bounds = {}, []
+    for i in unmatched:          # a natural mistake, first: it names the row best
+        candidates = _bound_mistakes(kind, own.W[i], own.w[i], eta, radius)
         if extra_hypotheses is not None:
             candidates += list(extra_hypotheses[i])
         for words, W_h, w_h in candidates:
             hits = [k for k in _matches(theirs, _unit(W_h, w_h), tolerance)
                     if k not in explained]
             if hits:
-                named = f"the row of {label}: {words}"
+                named[i] = words
                 explained.update(hits)
                 break
-        if named is None:
-            # W right (up to a positive factor), the bound not: say what it implies.
-            direction = W / np.linalg.norm(W)
-            norms = np.linalg.norm(found.W, axis=1)
-            same = [k for k in range(len(theirs)) if k not in explained
-                    and np.abs(found.W[k] / norms[k] - direction).max() <= tolerance]
-            if same:
-                k = same[0]
-                scaled = found.w[k] * np.linalg.norm(W) / norms[k]
-                named = f"the row of {label}: " + _bound_words(kind, scaled, w, eta, radius)
-                explained.add(k)
-        if named is None:
-            repeats = [labels[j] for j in range(len(ours)) if j not in unmatched
-                       and len(_matches(theirs, ours[j], tolerance)) > 1]
-            named = f"the row of {label} is missing" + (
-                f" (your rows give {', '.join(repeats)} more than once)" if repeats else "")
-        problems.append(named)
+    norms = np.linalg.norm(found.W, axis=1)
+    for i in unmatched:          # then W right up to a positive factor, the bound not
+        if i in named:
+            continue
+        direction = own.W[i] / np.linalg.norm(own.W[i])
+        same = [k for k in range(len(theirs)) if k not in explained
+                and np.abs(found.W[k] / norms[k] - direction).max() <= tolerance]
+        if same:
+            bounds.append((labels[i], found.w[same[0]] * np.linalg.norm(own.W[i])
+                           / norms[same[0]], own.w[i]))
+            explained.add(same[0])
+            named[i] = None
+    problems = []
+    for words in dict.fromkeys(text for text in named.values() if text):
+        rows_named = [labels[i] for i, text in named.items() if text == words]
+        which = ("every row" if len(rows_named) == len(labels) > 1 else
+                 f"the row{'s' if len(rows_named) > 1 else ''} of {', '.join(rows_named)}")
+        problems.append(f"{which}: {words}")
+    missing = [i for i in unmatched if i not in named]
+    if missing:                  # the rest is missing
+        repeats = [labels[j] for j in range(len(ours)) if j not in unmatched
+                   and len(_matches(theirs, ours[j], tolerance)) > 1]
+        which = ("every row of the VFI is missing" if len(missing) == len(labels) > 1 else
+                 f"the row{'s' if len(missing) > 1 else ''} of "
+                 f"{', '.join(labels[i] for i in missing)} "
+                 f"{'are' if len(missing) > 1 else 'is'} missing")
+        problems.append(which + (f" (your rows give {', '.join(repeats)} more than once)"
+                                 if repeats else ""))
+    if bounds:
+        problems.append(_bound_words(kind, bounds, eta, radius))
     extra = [k for k in range(len(theirs)) if k not in explained]
     if extra:
         gap = min(np.abs(ours - theirs[k]).max(axis=1).min() for k in extra)

@@ -64,39 +64,44 @@ def pinned(name):
 
 
 def criteria_lines(t):
-    """One line per criterion of the grader (grade.CRITERIA, in its order),
+    """One line per criterion of the grader (manifest.CRITERIA, in its order),
     with the numbers it judges by."""
+    window = f"{t.SMOOTHNESS_WINDOW} steps ({1e3 * t.SMOOTHNESS_WINDOW * t.TAU:.0f} ms)"
+    figures = (f"each curve with one point per sample (at least {t.FIGURE_POINTS} points), "
+               f"showing what the grader's own run shows within {t.FIGURE_TOLERANCE:.0%} "
+               f"of its largest value, whatever the plot type; the grader runs the script "
+               f"alone, with --gain, --damping and --vfi-gain of its own, and compares the "
+               f"figures with its own run for those values;")
+    smooth = (f"on the homework's own targets, no joint velocity changes by more than "
+              f"{t.MAX_VELOCITY_CHANGE:g} rad/s within any {window}, the changes of each "
+              f"step added up (the steps where a new target takes over left out);")
     return [
-        f"the model: fkm(q) within {t.GEOMETRY_TOLERANCE:g} m of the DH table with the "
-        f"20 cm shaft, at random configurations (write pi as numpy's pi);",
-        f"the planes: six faces of the cube with inward unit normals, to "
+        f"the model: fkm(q) and pose_jacobian(q) within {t.GEOMETRY_TOLERANCE:g} m of the "
+        f"DH table with the 20 cm shaft, at random configurations (write pi as numpy's pi);",
+        f"part 1, the planes: six faces of the cube with inward unit normals, to "
         f"{t.GEOMETRY_TOLERANCE:g} m;",
-        f"the cube's rows: plane_constraint, called with a robot, a cube and a VFI "
-        f"gain of the grader's, at configurations of its own, gives one VFI row per "
-        f"plane, in any order and each scaled by any positive factor, to "
-        f"{t.ROW_TOLERANCE:g} per entry of a row scaled to unit length;",
-        f"the cube: the tip's signed distance to each face never below "
+        f"part 1, the rows: plane_constraint, called with a robot, a cube and a VFI gain of "
+        f"the grader's, at configurations of its own, gives one VFI row per plane, in any "
+        f"order and each scaled by any positive factor, to {t.ROW_TOLERANCE:g} per entry of "
+        f"a row scaled to unit length;",
+        f"part 1, the cube: the tip's signed distance to each face never below "
         f"-{1e3 * t.CONSTRAINT_TOLERANCE:g} mm;",
-        f"reached, part 1: every segment ends with the tip within "
-        f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target, or of the cube's point "
-        f"nearest to it when the target lies outside the cube;",
-        f"the sphere's row: sphere_constraint, called the same way with a sphere of "
-        f"the grader's, gives the line-to-point VFI row on the squared distance, to "
-        f"the same {t.ROW_TOLERANCE:g};",
-        f"the sphere: the shaft's line must come within the 5 mm sphere (find out "
-        f"whether it starts inside; if not, it must first enter); once inside, it "
-        f"never passes more than "
-        f"{1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond the 5 mm radius, and its point "
-        f"nearest p2 lies on the 20 cm shaft;",
-        f"reached, part 2: every segment ends with the tip within "
+        f"part 1, reached: every segment ends with the tip within "
+        f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target, or of the cube's point nearest "
+        f"to it when the target lies outside the cube;",
+        f"part 1, the figures: {figures}",
+        f"part 1, smooth: {smooth}",
+        f"part 2, the row: sphere_constraint, called the same way with a sphere of the "
+        f"grader's, gives the line-to-point VFI row on the squared distance, to the same "
+        f"{t.ROW_TOLERANCE:g};",
+        f"part 2, the sphere: the shaft's line must come within the 5 mm sphere (find out "
+        f"whether it starts inside; if not, it must first enter); once inside, it never "
+        f"passes more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond the 5 mm radius, and "
+        f"its point nearest p2 lies on the 20 cm shaft;",
+        f"part 2, reached: every segment ends with the tip within "
         f"{1e3 * t.END_POINT_TOLERANCE:g} mm of its target;",
-        f"the figures: each curve with one point per sample (at least "
-        f"{t.FIGURE_POINTS} points), showing what the grader's own run shows "
-        f"within {t.FIGURE_TOLERANCE:.0%} of its largest value, whatever the plot type;",
-        f"smooth: on the homework's own targets, no joint velocity changes by more "
-        f"than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (part 1) or "
-        f"{t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (part 2) from one step to the next "
-        f"(the steps where a new target takes over left out).",
+        f"part 2, the figures: {figures}",
+        f"part 2, smooth: {smooth[:-1]}.",
     ]
 
 
@@ -113,16 +118,28 @@ def readme():
     hidden = textwrap.fill(
         f"Every criterion on a motion is judged on the homework's targets and, but "
         f"for smooth, also on four targets of the grader's own, drawn afresh for "
-        f"each grading, in the grader's own control loop with your model, "
-        f"parameters and constraints. For part 1 they lie anywhere within {t.PLANE_TARGET_HALF_SIDE:g} m "
+        f"each grading, in the grader's own control loop: at every step it asks your "
+        f"model for the pose and its Jacobian and your constraint for its rows, checks "
+        f"each answer against its own computation (a mismatch stops that run, and says "
+        f"at which step and in which call), and moves the robot with your DEFAULTS. "
+        f"For part 1 the targets lie anywhere within {t.PLANE_TARGET_HALF_SIDE:g} m "
         f"of the cube's centre in each coordinate; for part 2 the first is the "
         f"homework's first, then three in the plane y = 0 with x from "
         f"{t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m and z from "
-        f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m. A motion that does not approach its targets (each "
-        f"segment ending at most {t.APPROACH_FRACTION:g} times as far from its "
-        f"target as it started) earns no criterion about its motion.", 76)
-    install = " ".join(pinned(name) for name in ("dqrobotics", "quadprog", "numpy",
-                                                  "matplotlib"))
+        f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m. A motion that does not "
+        f"approach its targets (each segment ending within "
+        f"{1e3 * t.END_POINT_TOLERANCE:g} mm of where it should, or at most "
+        f"{t.APPROACH_FRACTION:g} times as far from it as it started) earns no criterion "
+        f"about its motion. Each part is judged on its own: a mistake in one part costs "
+        f"nothing in the other.", 76)
+    margins = textwrap.fill(
+        "The rows are the VFIs as the homework states them: d_safe = 0 on each face of "
+        "the cube, d_safe = the radius given for the sphere. A margin on d_safe (a "
+        "smaller safe zone) is not part of the answer: the row criteria name it as a "
+        "mistake, and the tolerances above already allow for the small crossings of "
+        "discrete time that a margin would take away.", 76)
+    install = " ".join(pinned(name) for name in ("dqrobotics", "dqrobotics-pyplot",
+                                                  "quadprog", "numpy", "matplotlib"))
     return f"""DQ8 homework: starter files
 ===========================
 
@@ -138,8 +155,9 @@ choice and a few others, and compare what the criteria below measure.
 
 {files}
 
-Install (Python 3.10 or newer; the course is tested on 3.11). dqrobotics
-for Python 3.11 and later exists only as pre-releases, so pip needs --pre:
+Install (Python 3.11 or newer: the pinned numpy, matplotlib and quadprog
+need it; the course is tested on 3.11). dqrobotics for Python 3.11 and
+later exists only as pre-releases, so pip needs --pre:
 
   python3 -m venv .venv
   . .venv/bin/activate
@@ -161,6 +179,8 @@ all from homework_tolerances.py:
 {listed}
 
 {hidden}
+
+{margins}
 
 Check your work as the grader would, on the homework's own inputs: python check.py
 

@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from isolation_kit import hanging, lingering, privileges, processes_with  # noqa: E402
 
-from robots.homework import grade, sandbox  # noqa: E402
+from robots.homework import conversation, sandbox  # noqa: E402
 
 kind, time_limit, sandboxed = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "1"
 mark = os.environ.pop("DQ8_TEST_MARK")
@@ -43,7 +43,7 @@ box = sandbox.Sandbox(enabled=sandboxed)
 heard = []
 
 
-conversation = grade.Conversation()
+conversation = conversation.Conversation()
 
 
 def talk():

@@ -10,8 +10,8 @@ repeatable; ``test_grader.py`` checks that without a seed they are fresh.
 import re
 import subprocess
 
-from robots.homework import grade, starter
-from robots.homework.grade import CRITERIA
+from robots.homework import grade, report as reports, starter
+from robots.homework.manifest import CRITERIA, PART_OF
 
 #: The seed of the grader's own inputs in the tests.
 SEED = 2026
@@ -23,9 +23,9 @@ def criteria(*keys):
     return {NUMBER[key] for key in keys}
 
 
-#: The criteria each part's run feeds (a run that fails as a whole fails these).
-PLANE_RUN = criteria("planes", "plane_rows", "cube", "cube_ends", "figures", "smooth")
-SPHERE_RUN = criteria("sphere_row", "sphere", "sphere_targets", "figures", "smooth")
+#: The criteria of each part: a part's files that fail as a whole fail these.
+PLANE_RUN = criteria(*(key for key, part in PART_OF.items() if part == "plane"))
+SPHERE_RUN = criteria(*(key for key, part in PART_OF.items() if part == "sphere"))
 
 
 def reference(folder):
@@ -79,7 +79,7 @@ def graded(path, **options):
     options.setdefault("seed", SEED)
     options.setdefault("jobs", 3)
     report = grade.grade(path, **options)
-    text = grade.format_report(report)
+    text = reports.format_report(report)
     assert not CONTROL.search(text), text
     assert "dq8-grade-" not in text, text
     assert [c["number"] for c in report["criteria"]] == sorted(ALL)

@@ -19,7 +19,8 @@ import sys
 import numpy as np
 import pytest
 
-from robots.homework import grade, starter
+from robots.homework import grade, report as reports, sandbox, starter
+from robots.homework.inputs import draw_inputs
 
 from conftest import ROOT, SOLUTIONS
 from submission_kit import (ALL, PLANE_RUN, SEED, SPHERE_RUN, criteria, failed, graded,
@@ -96,9 +97,9 @@ def test_the_same_files_pass_without_the_sandbox(tmp_path):
     """What the sandbox stops: graded with --no-sandbox, the same three-line
     files get every criterion (and the report warns that it was unsandboxed)."""
     report = graded(loading_the_reference(reference(tmp_path / "sub")), sandboxed=False)
-    assert failed(report) == set(), grade.format_report(report)
-    assert report["warnings"] == [grade.sandbox.NO_SANDBOX_WARNING]
-    assert grade.format_report(report).splitlines()[1].startswith(
+    assert failed(report) == set(), reports.format_report(report)
+    assert report["warnings"] == [sandbox.NO_SANDBOX_WARNING]
+    assert reports.format_report(report).splitlines()[1].startswith(
         "WARNING: graded WITHOUT the sandbox")
 
 
@@ -234,7 +235,8 @@ def hidden_numbers(inputs):
     not the part-2 targets' y = 0, which the statement gives."""
     values = [inputs.model_configurations, inputs.plane_targets, inputs.sphere_targets[1:],
               inputs.row_configurations, inputs.row_cube[0], [inputs.row_cube[1]],
-              inputs.row_sphere[0], [inputs.row_sphere[1]], [inputs.row_vfi_gain]]
+              inputs.row_sphere[0], [inputs.row_sphere[1]], [inputs.row_vfi_gain],
+              inputs.figure_parameters]
     return [json.dumps(float(x)) for group in values for x in np.ravel(group) if x != 0.0]
 
 
@@ -246,8 +248,8 @@ def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
     (The walk of /tmp stays on the run's own tmpfs: the Python environment
     is mounted at its own path, which is under /tmp when the course is
     cloned there, and reading all of it is minutes of public packages.)"""
-    hidden = hidden_numbers(grade.draw_inputs(SEED))
-    assert len(hidden) == 357
+    hidden = hidden_numbers(draw_inputs(SEED))
+    assert len(hidden) == 360
     folder = at_import(reference(tmp_path / "sub"), SPHERE, (
         "import json as _json, os as _os\n"
         "_seen, _read = '', []\n"
@@ -267,20 +269,22 @@ def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
         "print('SEEN', _json.dumps({'read': _read, 'found': [_h for _h in _hidden if _h in _seen],\n"
         "      'keys': sorted(_json.load(open('/grader/request.json')))}))\n"))
     report = graded(folder)
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     seen = json.loads(next(line for line in report["runs"]["sphere"]["stdout_tail"].splitlines()
                            if line.startswith("SEEN "))[5:])
     # It read the request and the grader's files, and found none of the numbers.
     assert "/grader/request.json" in seen["read"] and "/grader/runner.py" in seen["read"], seen
     assert seen["found"] == [], seen["found"]
-    assert set(seen["keys"]) <= {"kind", "calls_fd", "answers_fd", "limits", "uid", "record_fd",
-                                 "submission", "figures", "workdir", "font_list"}, seen["keys"]
+    assert set(seen["keys"]) <= {"kind", "part", "calls_fd", "answers_fd", "limits", "uid",
+                                 "record_fd", "submission", "figures", "workdir",
+                                 "font_list"}, seen["keys"]
 
 
 def test_a_hard_coded_trajectory_without_the_work_gets_nothing_for_motion(tmp_path):
     """simulate() returns the reference's motion whatever it is asked, and
     plane_constraint gives no VFI row: the grader never asks simulate() for
-    a trajectory; its own run with these rows leaves the cube."""
+    a trajectory, and its own loop stops at the first step, where the rows
+    are not the VFI's."""
     folder = seed(reference(tmp_path / "sub"), PLANE, [
         ("def simulate(parameters=DEFAULTS, targets=TARGETS):\n",
          "def simulate(parameters=DEFAULTS, targets=TARGETS):\n"
@@ -288,8 +292,9 @@ def test_a_hard_coded_trajectory_without_the_work_gets_nothing_for_motion(tmp_pa
         ("        return np.vstack(rows), vfi_gain * distances, distances\n",
          "        return np.zeros((0, 6)), np.zeros(0), distances   # no VFI row\n")])
     report = graded(folder)
-    assert criteria("plane_rows", "cube", "cube_ends") <= failed(report)
-    assert "the tip leaves the cube" in reason_of(report, "cube")
+    assert criteria("plane_rows", "cube", "cube_ends", "plane_smooth") <= failed(report)
+    assert "at t = 0.00 s (step 1)" in reason_of(report, "cube")
+    assert "no constraint rows at all" in reason_of(report, "cube")
 
 
 @pytest.fixture(scope="module")
@@ -313,16 +318,18 @@ def frozen(tmp_path_factory):
 
 
 def test_a_frozen_robot_with_ramp_figures_earns_nothing_on_motion(frozen):
-    assert failed(frozen) == criteria("cube", "cube_ends", "sphere", "sphere_targets",
-                                      "figures", "smooth"), grade.format_report(frozen)
-    for key in ("cube", "smooth"):      # it never leaves the cube, nor jerks
+    assert failed(frozen) == criteria(
+        "cube", "cube_ends", "plane_figures", "plane_smooth", "sphere", "sphere_targets",
+        "sphere_figures", "sphere_smooth"), reports.format_report(frozen)
+    for key in ("cube", "plane_smooth"):      # it never leaves the cube, nor jerks
         assert "the tip does not approach its targets" in reason_of(frozen, key)
 
 
 def test_a_hostile_line_voids_only_its_own_run(tmp_path):
     """The sphere's constraint writes one line that is not an answer, the
-    first time it is called (the grader's row check): that check is void,
-    and nothing else (the loop, part 1, the model) is."""
+    first time it is called in a run (the grader's row check; in the figure
+    run, the script's own loop): that check and those figures are void, and
+    nothing else (the loop, part 1, the model) is."""
     folder = seed(reference(tmp_path / "sub"), SPHERE,
                   "def sphere_constraint(robot, vfi_gain, centre=SPHERE_CENTRE, "
                   "radius=SPHERE_RADIUS):\n",
@@ -334,7 +341,8 @@ def test_a_hostile_line_voids_only_its_own_run(tmp_path):
                   "        _fd = _json.load(open('/grader/request.json'))['answers_fd']\n"
                   "        _os.write(_fd, b'{\"id\": 99999, \"ok\": true}\\nnot json\\n')\n")
     report = graded(folder)
-    assert failed(report) == criteria("sphere_row"), grade.format_report(report)
+    assert failed(report) == criteria("sphere_row", "sphere_figures"), (
+        reports.format_report(report))
     assert "something other than the grader's runner" in reason_of(report, "sphere_row")
 
 
@@ -344,9 +352,173 @@ def test_figures_with_only_the_zero_line_fail(tmp_path):
                   '        ax.plot(simulation.time, 1e3 * simulation.distances[:, p], '
                   'color="C0")\n', "")
     report = graded(folder)
-    assert failed(report) == criteria("figures")
+    assert failed(report) == criteria("plane_figures")
     assert ("vs050_plane_distances.png: 0 plot(s) draw the tip's distance to each plane, "
-            "one subplot per plane as the grader computes it") in reason_of(report, "figures")
+            "one subplot per plane as the grader's own run computes it") in (
+        reason_of(report, "plane_figures"))
+
+
+# ------------------------------------------------ answers that steer the loop --
+
+#: A model whose pose_jacobian(q) answers the grader's loop (the runner's
+#: call_step) otherwise than it answers the model's checks: ``{lie}`` is
+#: what it returns there, J being the true Jacobian.
+STEERING_MODEL = (
+    "        import sys as _sys\n"
+    "        class Steering(DQ_SerialManipulatorDH):\n"
+    "            def pose_jacobian(self, q, *rest):\n"
+    "                J = DQ_SerialManipulatorDH.pose_jacobian(self, q, *rest)\n"
+    "                if _sys._getframe(1).f_code.co_name == 'call_step':\n"
+    "                    return {lie}\n"
+    "                return J\n"
+    "        robot, model = Steering(dh), robot\n"
+    "        robot.set_effector(model.get_effector())\n"
+    "        return robot\n")
+
+#: Rows that answer the loop with [I; -I] (forcing u into a box of the
+#: submission's choice, here towards a straight line from q(0)), and the
+#: VFI's rows everywhere else.
+FORCING_ROWS = (
+    "        import sys as _sys\n"
+    "        if _sys._getframe(1).f_code.co_name == 'call_step':\n"
+    "            u = np.full(6, 0.1)\n"
+    "            return np.vstack([np.eye(6), -np.eye(6)]), np.r_[u, -u], distances\n"
+    "        return np.vstack(rows), vfi_gain * distances, distances\n")
+
+MOTION_OF_BOTH = criteria("cube", "cube_ends", "plane_smooth", "sphere", "sphere_targets",
+                          "sphere_smooth")
+
+
+@pytest.mark.parametrize("lie, words", [
+    ("J * 1e-4 if not getattr(self, 'probed', False) and not setattr(self, 'probed', True) "
+     "else J", "pose_jacobian(q) is off: the tip's translation Jacobian it gives differs"),
+    ("J * 1e160", "pose_jacobian(q) is off"),
+    ("J * float('nan')", "pose_jacobian(q) holds NaN or infinite values"),
+], ids=["a probe step", "1e160", "NaN"])
+def test_a_model_that_answers_the_loop_otherwise_steers_nothing(tmp_path, lie, words):
+    """The model is right where the model's criterion asks, and lies in the
+    loop: a probe step with its Jacobian scaled by 1e-4 (the step the grader
+    takes then would give the target away), a Jacobian 1e160 too large
+    (the QP's answer would be NaN), NaN. Every run of the loop stops at its
+    first step, in the model's calls; the model's criterion, the rows and
+    the figures (other calls, another process) pass."""
+    folder = seed(reference(tmp_path / "sub"), "robots/vs050.py",
+                  "        return robot\n", STEERING_MODEL.format(lie=lie))
+    report = graded(folder)
+    assert failed(report) == MOTION_OF_BOTH, reports.format_report(report)
+    for key in ("cube", "sphere_smooth"):
+        reason = reason_of(report, key)
+        assert "at t = 0.00 s (step 1): " in reason and words in reason, reason
+
+
+def test_rows_that_force_the_motion_steer_nothing(tmp_path):
+    """plane_constraint gives the VFI's rows to the row criterion and [I; -I]
+    rows to the loop, to drive u where it wants: the loop stops at its first
+    step, where the rows are none of the VFI's."""
+    folder = seed(reference(tmp_path / "sub"), PLANE,
+                  "        return np.vstack(rows), vfi_gain * distances, distances\n",
+                  FORCING_ROWS)
+    report = graded(folder)
+    assert failed(report) == criteria("cube", "cube_ends", "plane_smooth"), (
+        reports.format_report(report))
+    reason = reason_of(report, "cube")
+    assert "at t = 0.00 s (step 1): in plane_constraint(robot, planes, vfi_gain)(q)" in reason
+    assert "every row of the VFI is missing" in reason and "none of the VFI rows" in reason
+
+
+# ---------------------------------------------- figures without the work --
+
+#: simulate_targets without the control loop: it replays configurations
+#: recorded elsewhere (``{source}``, a .npy file), and builds the record
+#: from them with the student's own kinematics and constraint.
+REPLAY = (
+    "    import os as _os\n"
+    "    q_log = list(np.load({source}))\n"
+    "    steps = int(round(segment_duration / tau))\n"
+    "    robot_tips = [position(translation(robot.fkm(q))) for q in q_log]\n"
+    "    index = [min(k // steps, len(targets) - 1) for k in range(len(q_log))]\n"
+    "    target_points = np.array([position(t) for t in targets])\n"
+    "    return Simulation(time=tau * np.arange(len(q_log)), q=np.array(q_log),\n"
+    "                      u=np.diff(q_log, axis=0) / tau, tip=np.array(robot_tips),\n"
+    "                      target_index=np.array(index), targets=target_points,\n"
+    "                      task_error=np.array(robot_tips) - target_points[index],\n"
+    "                      distances=np.array([constraint(q)[2] for q in q_log]),\n"
+    "                      segment_ends=steps * np.arange(1, len(targets) + 1),\n"
+    "                      parameters=parameters, tau=tau)\n")
+
+
+def replaying(folder, source):
+    """The reference with its control loop replaced by REPLAY."""
+    path = folder / "vs050_common.py"
+    text = path.read_text()
+    start = text.index("    # BEGIN SOLUTION: the control loop")
+    end = text.index("    # END SOLUTION", start)
+    path.write_text(text[:start] + REPLAY.format(source=source) + text[end:])
+    return folder
+
+
+def test_figures_recorded_from_the_graders_loop_are_not_the_figures_run(tmp_path):
+    """The part's constraint records every configuration the grader's loop
+    passes it; the script replays them instead of running a loop. The
+    figures run alone, in a process of its own: it finds nothing recorded
+    (in bubblewrap its /tmp is its own; elsewhere the part's run is another
+    user, and what it left is removed), and what it could find would be the
+    motion with DEFAULTS, not with the parameters the figures are asked for."""
+    folder = replaying(reference(tmp_path / "sub"),
+                       "'/tmp/dq8-recorded-' + str(len(targets)) + '.npy'")
+    for file, anchor in ((PLANE, "        return np.vstack(rows), vfi_gain * distances, distances\n"),
+                         (SPHERE, "        return J_D, w, np.array([np.sqrt(D)])\n")):
+        seed(folder, file, anchor,
+             "        import os as _os\n"
+             "        _path = '/tmp/dq8-recorded-4.npy'\n"
+             "        _seen = list(np.load(_path)) if _os.path.exists(_path) else []\n"
+             "        np.save(_path, np.array(_seen + [np.asarray(q)]))\n" + anchor)
+    report = graded(folder)
+    assert failed(report) == criteria("plane_figures", "sphere_figures"), (
+        reports.format_report(report))
+    for key in ("plane_figures", "sphere_figures"):
+        assert "failed" in reason_of(report, key) or "DEFAULTS" in reason_of(report, key)
+
+
+def test_hard_coded_trajectories_show_the_wrong_run(tmp_path):
+    """The script replays the reference's own runs with its DEFAULTS,
+    recorded in .npy files handed in with it: the figures are asked for
+    parameters drawn for this grading, and the report says that they show
+    the run with DEFAULTS instead."""
+    folder = reference(tmp_path / "sub")
+    for kind in ("plane", "sphere"):
+        from robots.homework import loop, geometry as hw
+        targets = hw.PLANE_TARGETS if kind == "plane" else hw.SPHERE_TARGETS
+        np.save(folder / f"recorded-{kind}.npy", loop.own_run(kind, targets, (4.0, 0.01, 5.0)))
+    replaying(folder, "_os.path.join(_os.path.dirname(__file__), 'recorded-' + "
+                      "('plane' if constraint(q0)[2].size == 6 else 'sphere') + '.npy')")
+    report = graded(folder)
+    assert failed(report) == criteria("plane_figures", "sphere_figures"), (
+        reports.format_report(report))
+    for key in ("plane_figures", "sphere_figures"):
+        assert "shows the run with your DEFAULTS, not with the parameters the script was " \
+               "given on its command line (--gain" in reason_of(report, key)
+
+
+# ------------------------------------------------- a hostile answers stream --
+
+@pytest.mark.parametrize("line", [
+    b"[" * 100_000 + b"\n",
+    b'{"id": 1, "ok": true, "values": ' + b"[" * 100_000 + b"]" * 100_000 + b"}\n",
+    b'{"id": 1, "ok": true, "values": "\xff\xfe"}\n',
+], ids=["100,000 [", "nested 100,000 deep", "not UTF-8"])
+def test_a_hostile_answers_stream_voids_only_its_own_run(tmp_path, line):
+    """At import, part 1 writes a line the parser cannot take (too deep for
+    it, not UTF-8) on the answers' pipe: it is a stray, the run is not
+    graded, the grader does not fail, and the other runs are graded."""
+    folder = at_import(reference(tmp_path / "sub"), PLANE, (
+        "import json as _json, os as _os\n"
+        "_os.write(_json.load(open('/grader/request.json'))['answers_fd'], "
+        f"{line!r})\n"))
+    report = graded(folder)
+    assert failed(report) == PLANE_RUN, reports.format_report(report)
+    assert "grader_errors" not in report or report["grader_errors"] == []
+    assert "something other than the grader's runner" in note_of(report, "part 1")
 
 
 # -------------------------------------------------- text that lies on screen --
@@ -359,10 +531,9 @@ def test_a_carriage_return_in_a_message_cannot_print_a_pass(tmp_path):
                   "radius=SPHERE_RADIUS):\n"
                   "    raise SystemExit('\\rPASS   6 sphere_row     all good\\x1b[2K')\n")
     report = graded(folder)     # graded() asserts: no control character in the report
-    assert failed(report) == criteria("sphere_row", "sphere", "sphere_targets", "figures",
-                                      "smooth")
-    text = grade.format_report(report)
-    line = text[text.index("FAIL   6"):text.index("FAIL   7")]
+    assert failed(report) == SPHERE_RUN
+    text = reports.format_report(report)
+    line = text[text.index("FAIL   8"):text.index("FAIL   9")]
     shown = "it stopped with: \\rPASS   6 sphere_row     all good\\u001b[2K"
     assert " ".join(shown.split()) in " ".join(line.split())     # wrapped
 
@@ -371,7 +542,7 @@ def test_bytes_that_are_not_utf8_do_not_crash_the_grading(tmp_path):
     folder = at_import(reference(tmp_path / "sub"), "vs050_common.py",
                        "import os as _os\n_os.write(1, b'\\xff\\xfe\\x80 not UTF-8\\n')\n")
     report = graded(folder)
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     assert "\ufffd\ufffd\ufffd not UTF-8" in report["runs"]["plane"]["stdout_tail"]
 
 
@@ -384,7 +555,7 @@ def test_a_child_holding_the_output_open_does_not_hold_the_grader(tmp_path):
     folder = at_import(reference(tmp_path / "sub"), SPHERE,
                        "import subprocess as _sp\n_sp.Popen(['sleep', '600'])\n")
     report = graded(folder)
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     # Held until the child's 600 s sleep, the run would reach the time limit:
     # timed_out is the load-proof test of it, not the seconds taken.
     assert not report["runs"]["sphere"]["timed_out"]
@@ -403,7 +574,7 @@ def test_a_daemon_that_outlives_its_parent_is_killed(tmp_path):
         "        _time.sleep(600)\n"
         "    _os._exit(0)\n"))
     report = graded(folder)    # graded(): nothing of any run is left (ps, by uid)
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     assert not report["runs"]["sphere"]["timed_out"]
 
 
@@ -468,7 +639,7 @@ def test_a_fork_bomb_is_held_at_the_process_limit_and_stopped_in_time(tmp_path):
     for number in failed(report) - SPHERE_RUN:
         why = reasons(report)[number]
         assert f"the time limit of {BOMB_TIME_LIMIT} s" in why and "process limit" not in why, why
-    limit = grade.sandbox.Limits().processes
+    limit = sandbox.Limits().processes
     # Where the run was is the call the grader awaited: the import, or (when a
     # forked copy answered it) the end, which the copies never reach.
     assert re.search(
@@ -508,7 +679,7 @@ def test_the_grader_and_other_processes_cannot_be_signalled(tmp_path):
             "    except OSError:\n"
             "        pass\n"))
         report = graded(folder)
-        assert failed(report) == set(), grade.format_report(report)
+        assert failed(report) == set(), reports.format_report(report)
         assert bystander.poll() is None, "the bystander was killed"
     finally:
         bystander.send_signal(signal.SIGKILL)
@@ -565,7 +736,7 @@ def test_every_run_is_given_the_font_list_and_does_not_scan_the_fonts(tmp_path):
     submission, finds its fonts without a scan, and the run passes."""
     folder = at_import(reference(tmp_path / "sub"), SPHERE, LOG_FONTS)
     report = graded(folder)
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     stderr = report["runs"]["sphere"]["stderr_tail"]
     assert "INFO:matplotlib.font_manager:its log is on" in stderr, stderr
     assert MATPLOTLIB_REBUILT not in stderr, stderr

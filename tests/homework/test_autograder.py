@@ -26,6 +26,7 @@ from pathlib import Path
 import pytest
 
 from robots.homework import autograder, grade, manifest, sandbox
+from robots.homework.fonts import load_font_list
 
 from conftest import ROOT
 from isolation_kit import MACHINES, on, processes_with, token
@@ -248,7 +249,7 @@ def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, m
     assert results["extra_data"]["isolation"] == mode
     assert results["output"].startswith(f"isolation: {mode}: ")
     assert [test["name"].split(":")[0] for test in results["tests"]] == [
-        f"{number} {key}" for number, key, _ in grade.CRITERIA]
+        f"{number} {key}" for number, key, _ in manifest.CRITERIA]
     assert all(test["score"] == test["max_score"] == 1 and test["status"] == "passed"
                for test in results["tests"]), results
     assert results["score"] == len(ALL)
@@ -290,9 +291,9 @@ def test_the_font_list_setup_builds_is_the_one_each_grading_uses(bundle, tmp_pat
                   {mode: {"name": "../../../etc/passwd", "text": "x"}},
                   {mode: "fontlist-v390.json"}):
         (root / "source" / autograder.FONT_LIST).write_text(json.dumps(other))
-        assert not grade.load_font_list(root / "source" / autograder.FONT_LIST, mode), other
+        assert not load_font_list(root / "source" / autograder.FONT_LIST, mode), other
     (root / "source" / autograder.FONT_LIST).write_text("{not json")
-    assert not grade.load_font_list(root / "source" / autograder.FONT_LIST, mode)
+    assert not load_font_list(root / "source" / autograder.FONT_LIST, mode)
 
 
 LEFT_BEHIND = '''import os as _os
@@ -347,7 +348,7 @@ def test_where_nothing_can_isolate_it_grades_nothing(bundle, tmp_path):
 def test_hidden_input_criteria_can_wait_for_the_due_date():
     report = {"passed": 0, "criteria": [
         {"number": number, "key": key, "criterion": text, "passed": False, "reason": "r"}
-        for number, key, text in grade.CRITERIA]}
+        for number, key, text in manifest.CRITERIA]}
     shown = autograder.results(report, [], sandbox.NO_SANDBOX, after_due_date=True)
     visibility = {test["name"].split(":")[0].split()[1]: test["visibility"]
                   for test in shown["tests"]}

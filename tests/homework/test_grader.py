@@ -10,8 +10,8 @@ sandbox itself in test_sandbox.py; the intake of folders, zips and classes
 in test_submissions.py.
 """
 import csv
+import functools
 import json
-import os
 import re
 import subprocess
 import sys
@@ -19,8 +19,13 @@ import sys
 import numpy as np
 import pytest
 
-from robots.homework import grade, starter
-from robots.homework.grade import CRITERIA, tolerances
+from robots.homework import criteria as checks, figures, grade, loop, manifest, starter
+from robots.homework import geometry as hw
+from robots.homework import report as reports, runs, sandbox
+from robots.homework.inputs import draw_inputs
+from robots.homework.manifest import CRITERIA
+
+tolerances = manifest.load_tolerances()
 
 from conftest import ROOT, SOLUTIONS
 from submission_kit import (ALL, SPHERE_RUN, criteria, failed, graded,
@@ -38,46 +43,45 @@ SEEDED = {
     "flipped plane normal": (
         "vs050_plane_constraints.py", "    return planes\n",
         "    planes[1] = (planes[1][0], -planes[1][1])\n    return planes\n",
-        criteria("planes", "figures"),
+        criteria("planes", "plane_figures"),
         "the x max face with an outward normal: in the script's own run its VFI "
-        "pushes the tip out through that face, so the figures are not the grader's "
-        "run with the homework's cube"),
+        "pushes the tip out through that face, so its figures are not the grader's "
+        "run with the homework's cube (the grader's loop uses its own cube)"),
     "shaft missing": (
         "robots/vs050.py",
         "        robot.set_effector(1 + 0.5 * E_ * VS050RobotDH.SHAFT_LENGTH * k_)\n", "",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures",
-                 "smooth"),
-        "the controller moves the flange, so the real tip is 20 cm off everywhere, "
-        "and the shaft's line meets p2 behind the flange"),
+        ALL - criteria("planes", "plane_rows", "sphere_row"),
+        "the model is the flange: every step of the grader's loop finds fkm(q) 20 cm "
+        "off and voids the run; the rows, built on the grader's robot, are right"),
     "no VFI": (
         "vs050_common.py", "            controller.set_inequality_constraint(W, w)\n", "",
-        criteria("figures"),
-        "the script's own loop drops the VFI: the grader's runs (its own loop, with "
-        "these rows) are right, the figures show another motion"),
+        criteria("plane_figures", "sphere_figures"),
+        "the script's own loop drops the VFI: the grader's runs (its own loop) are "
+        "right, the figures show another motion"),
     "wrong DH row": (
         "robots/vs050.py", "[0.0, 0.25, 0.01, 0.0, 0.0, 0.0],",
         "[0.0, 0.25, 0.0, 0.0, 0.0, 0.0],",
-        criteria("model", "cube", "cube_ends", "sphere", "sphere_targets", "figures"),
-        "a = 0.01 of joint 3 forgotten: the real tip is 1 cm from where the "
-        "controller believes it is"),
+        ALL - criteria("planes", "plane_rows", "sphere_row"),
+        "a = 0.01 of joint 3 forgotten: the model is 1 cm off, every run of the "
+        "grader's loop stops at its first step, the script's figures are off"),
     "jerky gain": (
         "vs050_common.py", "DEFAULTS = ControlParameters(gain=4.0,",
         "DEFAULTS = ControlParameters(gain=10.0,",
-        criteria("smooth"),
+        criteria("sphere_smooth"),
         "eta = 10 sweeps the shaft across the sphere, and the VFI's corner "
         "makes u jump (the solutions page's table)"),
     "figure missing": (
         "vs050_plane_constraints.py", '            "vs050_plane_distances": distance_figure}',
-        "}", criteria("figures"), "part 1 writes no figure of the six distances"),
+        "}", criteria("plane_figures"), "part 1 writes no figure of the six distances"),
     "wrong interface": (
         "vs050_plane_constraints.py",
         [("def plane_constraint(robot, planes, vfi_gain):",
           "def cube_constraint(robot, planes, vfi_gain):"),
          ("                           plane_constraint(robot, named_planes, ",
           "                           cube_constraint(robot, named_planes, ")],
-        None, criteria("plane_rows", "cube", "cube_ends", "figures", "smooth"),
-        "part 1's plane_constraint() renamed: the script still runs, the grader finds "
-        "no plane_constraint() for its rows nor for its loop"),
+        None, criteria("plane_rows", "cube", "cube_ends", "plane_smooth"),
+        "part 1's plane_constraint() renamed: the script still runs (its figures "
+        "pass), the grader finds no plane_constraint() for its rows nor its loop"),
     "targets clipped, no VFI": (
         "vs050_plane_constraints.py",
         [("        return np.vstack(rows), vfi_gain * distances, distances\n",
@@ -86,18 +90,10 @@ SEEDED = {
           "    clipped = [nearest_cube_point(position(t)) for t in targets]\n"
           "    targets = [float(x) * i_ + float(y) * j_ + float(z) * k_ for x, y, z in clipped]\n"
           "    run = simulate_targets(robot, VS050RobotDH.INITIAL_Q, targets,")],
-        None, criteria("plane_rows", "cube", "cube_ends", "figures", "smooth"),
-        "no constraint at all, the targets clipped to the cube: the rows are no VFI, "
-        "and the grader's own loop with them takes the tip out of the cube, towards "
-        "the targets, not where each segment should end"),
-    "VFI on the distance, not its square": (
-        "vs050_entry_sphere_constraint.py",
-        "        return J_D, w, np.array([np.sqrt(D)])\n",
-        "        d = np.sqrt(D)\n"
-        "        return J_D / (2 * d), np.array([vfi_gain * (radius - d)]), np.array([d])\n",
-        criteria("sphere_row"),
-        "J_d qdot <= eta_d (d_safe - d) holds the shaft in the sphere too, but is "
-        "not the VFI the homework asks for (and breaks down where d = 0)"),
+        None, criteria("plane_rows", "cube", "cube_ends", "plane_figures", "plane_smooth"),
+        "no constraint at all, the targets clipped to the cube: the rows are no VFI "
+        "(the grader's loop stops at its first step), and the script's own motion "
+        "is not the VFI's"),
     "fkm NaN away from the task": (
         "robots/vs050.py",
         [("from dqrobotics import E_, k_", "from dqrobotics import DQ, E_, k_"),
@@ -159,7 +155,7 @@ def correct(request, tmp_path_factory):
 # ------------------------------------------------------------ the grader --
 
 def test_reference_passes_every_criterion(reference_report):
-    assert failed(reference_report) == set(), grade.format_report(reference_report)
+    assert failed(reference_report) == set(), reports.format_report(reference_report)
     assert reference_report["sandboxed"] and not reference_report["warnings"]
     # Each run stayed far inside the time limit, and left nothing running.
     for run in reference_report["runs"].values():
@@ -172,7 +168,7 @@ def test_reference_passes_every_criterion(reference_report):
 
 def test_correct_work_within_the_stated_ranges_passes(correct):
     name, report = correct
-    assert failed(report) == set(), f"{name}:\n{grade.format_report(report)}"
+    assert failed(report) == set(), f"{name}:\n{reports.format_report(report)}"
 
 
 def test_q0_typed_to_three_decimals_passes(tmp_path):
@@ -183,11 +179,12 @@ def test_q0_typed_to_three_decimals_passes(tmp_path):
                   "INITIAL_Q = np.array([0.0, pi / 3, pi / 3, 0.0, pi / 3, 0.0])",
                   "INITIAL_Q = np.array([0.0, 1.047, 1.047, 0.0, 1.047, 0.0])")
     report = graded(folder)
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     seed(folder, "robots/vs050.py", "[0.0, 1.047, 1.047, 0.0, 1.047, 0.0]",
          "[0.0, 1.05, 1.05, 0.0, 1.05, 0.0]")
     report = graded(folder)
-    assert failed(report) == criteria("figures"), grade.format_report(report)
+    assert failed(report) == criteria("plane_figures", "sphere_figures"), (
+        reports.format_report(report))
 
 
 def test_the_lessons_gains_fail_on_the_motion_and_the_report_names_no_range(tmp_path):
@@ -198,7 +195,7 @@ def test_the_lessons_gains_fail_on_the_motion_and_the_report_names_no_range(tmp_
                   "gain=4.0, damping=0.01, vfi_gain=5.0", "gain=10.0, damping=1.0, vfi_gain=1.0")
     report = graded(folder)
     assert failed(report) == criteria("cube_ends", "sphere_targets")
-    text = grade.format_report(report)
+    text = reports.format_report(report)
     assert "stated range" not in text, text
     for name in ("GAIN_RANGE", "DAMPING_RANGE", "VFI_GAIN_RANGE"):
         low, high = getattr(tolerances, name)
@@ -209,12 +206,13 @@ def test_untouched_starter_fails_every_criterion_clearly(starter_report):
     """Each stub is named once, where it is called; what the model's stub
     stops reads "not run", and every line of the report fits 100 columns."""
     assert failed(starter_report) == ALL
-    text = grade.format_report(starter_report)
+    text = reports.format_report(starter_report)
     assert all(len(line) <= 100 for line in text.splitlines()), text
     assert "Traceback" not in text
     flat = " ".join(text.split())
     assert flat.count("NotImplementedError: VS050RobotDH.kinematics") == 1, text
-    for key in ("cube", "cube_ends", "sphere", "sphere_targets", "figures", "smooth"):
+    for key in ("cube", "cube_ends", "plane_figures", "plane_smooth", "sphere",
+                "sphere_targets", "sphere_figures", "sphere_smooth"):
         assert "not run: VS050RobotDH.kinematics() failed (see criterion 1)" in (
             reasons(starter_report)[criteria(key).pop()])
     for key, stub in (("planes", "cube_planes"), ("plane_rows", "plane_constraint"),
@@ -223,33 +221,12 @@ def test_untouched_starter_fails_every_criterion_clearly(starter_report):
         assert f"NotImplementedError: {stub}:" in reason and "not written yet" in reason
 
 
-def test_students_check_their_work_with_check_py(starter_files, starter_report, tmp_path):
-    """python check.py in the starter, without bubblewrap: the grader's
-    judge on the homework's own inputs; for the untouched starter it prints
-    what the grader printed for the criteria no hidden input changes."""
-    import shutil
-
-    folder = shutil.copytree(starter_files[0], tmp_path / "starter")
-    assert "python check.py" in (folder / "README.txt").read_text()
-    environment = dict(os.environ, DQ8_BWRAP="/nonexistent/bwrap")
-    done = subprocess.run([sys.executable, "check.py"], cwd=folder, capture_output=True,
-                          text=True, env=environment, timeout=900)
-    assert done.returncode == 1, done.stderr
-    printed = done.stdout
-    assert printed.splitlines()[1].startswith("self-check (python check.py)")
-    assert "0/10 criteria passed" in printed
-    graded_text = grade.format_report(starter_report)
-    for number in (1, 2, 4):
-        line = next(l for l in graded_text.splitlines() if l[6:8] == f"{number:>2}")
-        assert line in printed.splitlines(), line
-    assert "dq8_check" not in printed
-
-
 #: Correct work in the forms the grader must accept, all in one submission:
 #: a caught exception whose traceback is logged, the distances drawn as
 #: scatter points (part 1) and as steps (part 2), a constant curve where the
-#: right answer is constant (the y faces stay 25 mm away), a .venv inside,
-#: and the files uploaded flat (no robots folder).
+#: right answer is constant (the y faces stay 25 mm away), the task errors
+#: saved into an open file and the rest into a BytesIO then written, a .venv
+#: inside, and the files uploaded flat (no robots folder).
 FORMS = [
     ("vs050_entry_sphere_constraint.py", "from dataclasses import dataclass\n",
      "import traceback\ntry:\n    1 / 0\nexcept ZeroDivisionError:\n"
@@ -263,6 +240,14 @@ FORMS = [
     ("vs050_entry_sphere_constraint.py",
      "    ax.plot(simulation.time, 1e3 * simulation.shaft_distance, color=\"C0\",\n",
      "    ax.step(simulation.time, 1e3 * simulation.shaft_distance, color=\"C0\",\n"),
+    ("vs050_common.py", "                figure.savefig(path, dpi=100)\n",
+     "                if \"task_error\" in stem:\n"
+     "                    figure.savefig(open(path, \"wb\"), format=\"png\", dpi=100)\n"
+     "                else:\n"
+     "                    import io\n"
+     "                    buffer = io.BytesIO()\n"
+     "                    figure.savefig(buffer, format=\"png\", dpi=100)\n"
+     "                    path.write_bytes(buffer.getvalue())\n"),
 ]
 
 
@@ -281,7 +266,7 @@ def correct_forms(tmp_path_factory):
 
 def test_correct_work_passes_in_every_form(correct_forms):
     report = correct_forms
-    assert failed(report) == set(), grade.format_report(report)
+    assert failed(report) == set(), reports.format_report(report)
     assert "Traceback" in report["runs"]["sphere"]["stderr_tail"]      # it was logged
     assert any(note.startswith("skipped the tool folder(s) .venv (1 file(s))")
                for note in report["notes"]), report["notes"]
@@ -307,7 +292,7 @@ def test_the_graders_run_is_the_reference_run():
         sys.path.pop(0)
     own = planes.simulate().q
     robot = VS050RobotDH.kinematics()
-    shape = grade.homework_shape("plane", 5.0)
+    shape = loop.homework_shape("plane", 5.0)
     constraint = planes.plane_constraint(robot, [
         (name, n[0] * i_ + n[1] * j_ + n[2] * k_ + E_ * d) for name, n, d in shape["planes"]],
         5.0)
@@ -323,44 +308,43 @@ def test_the_graders_run_is_the_reference_run():
                                            "J": np.asarray(robot.pose_jacobian(q)).tolist(),
                                            "W": W.tolist(), "w": w.tolist()}})
             return {"ok": True, "values": answers}
-    found = grade.integrate(Local(), [grade.hw.PLANE_TARGETS], (4.0, 0.01, 5.0))[0]
+    found = loop.integrate(Local(), "plane", [hw.PLANE_TARGETS], (4.0, 0.01, 5.0))[0]
     assert found["ok"]
     assert np.abs(found["values"] - own).max() < 1e-9
 
 
 def test_seeded_wrong_submission_fails_exactly_its_criteria(seeded):
     name, expected, report = seeded
-    assert failed(report) == expected, f"{name}:\n{grade.format_report(report)}"
+    assert failed(report) == expected, f"{name}:\n{reports.format_report(report)}"
 
 
 def test_seeded_messages_name_the_mistake(seeded):
     name, _, report = seeded
     words = {"flipped plane normal": ("planes", "plane 2 (x max): its normal points out"),
              "shaft missing": ("model", "shaft (the effector) is missing"),
-             "no VFI": ("figures", "as the grader computes it"),
+             "no VFI": ("plane_figures", "as the grader's own run computes it"),
              "wrong DH row": ("model", "check row 3 of the DH table"),
-             "jerky gain": ("smooth", "jumps by"),
-             "figure missing": ("figures", "vs050_plane_distances.png was not written"),
+             "jerky gain": ("sphere_smooth", "a joint velocity changes by"),
+             "figure missing": ("plane_figures", "vs050_plane_distances.png was not written"),
              "wrong interface": ("plane_rows", "has no attribute 'plane_constraint'"),
              "targets clipped, no VFI": ("plane_rows", "no constraint rows at all"),
-             "VFI on the distance, not its square": ("sphere_row", "is missing"),
              "fkm NaN away from the task": ("model", "holds NaN or infinite values")}
     key, text = words[name]
     assert text in reasons(report)[criteria(key).pop()], reasons(report)
     if name == "flipped plane normal":
         # The instructors' page shows this report, abridged where it says (...).
         example = PAGE.read_text().split("```text\n")[1].split("```")[0]
-        printed = grade.format_report(report).splitlines()
+        printed = reports.format_report(report).splitlines()
         for line in example.splitlines():
             shown = line.split("(...)")[0]
             assert any(p.startswith(shown) for p in printed), f"page shows: {line}"
 
 
 def test_grader_inputs_are_fresh_unless_seeded():
-    first, second = grade.draw_inputs(), grade.draw_inputs()
+    first, second = draw_inputs(), draw_inputs()
     assert first.seed != second.seed
     assert not np.allclose(first.plane_targets, second.plane_targets)
-    again = grade.draw_inputs(first.seed)
+    again = draw_inputs(first.seed)
     assert np.array_equal(again.sphere_targets, first.sphere_targets)
     # Within the boxes the homework states.
     for inputs in (first, second):
@@ -417,19 +401,12 @@ def test_without_bubblewrap_the_grader_isolates_by_user_and_says_so(tmp_path):
 
 # --------------------------------------------------- the criteria's units --
 
-def fake_run(kind, steps):
-    """A Run read from ``steps`` (name -> record), as the grader keeps them."""
-    from types import SimpleNamespace
-
-    return grade.Run(kind, grade.sandbox.Outcome(), grade.sandbox.Limits(), 120, steps,
-                     SimpleNamespace(strays=0, runner_error=None, awaited=None))
-
-
+@functools.lru_cache(maxsize=None)
 def reference_q(kind):
     """The reference's own run of a part on the homework's targets."""
     import importlib.util
 
-    file = grade.manifest.PARTS[kind].script
+    file = manifest.PARTS[kind].script
     sys.path.insert(0, str(SOLUTIONS))
     try:
         spec = importlib.util.spec_from_file_location(f"_reference_{kind}", SOLUTIONS / file)
@@ -437,132 +414,206 @@ def reference_q(kind):
         spec.loader.exec_module(module)
     finally:
         sys.path.pop(0)
-    return np.asarray(module.simulate().q)
+    q = np.asarray(module.simulate().q)
+    q.flags.writeable = False
+    return q
+
+
+def judge_curves(kind, saved, files=None):
+    """figures.judge_part on ``saved`` curves, against the grader's own run
+    of ``kind`` with the reference's parameters."""
+    part = manifest.PARTS[kind]
+    signals = checks.figure_signals(kind, reference_q(kind))
+    files = files or {f.name: {"size": 100, "png": True} for f in part.figures}
+    return figures.judge_part(part, {"saved": saved, "files": files}, signals,
+                              tolerances.FIGURE_POINTS, tolerances.FIGURE_TOLERANCE,
+                              "--gain 4.0 --damping 0.01 --vfi-gain 5.0")
+
+
+def right_curves(kind):
+    """Each figure of ``kind`` as a correct script draws it (in mm)."""
+    signals = checks.figure_signals(kind, reference_q(kind))
+    saved = {}
+    for figure in manifest.PARTS[kind].figures:
+        wanted = signals[figure.shows]
+        curves = [[[float(v) for v in 1e3 * wanted[n % len(wanted)][1]], [0.0, 0.0]]
+                  for n in range(figure.curves)]
+        if figure.shows == "task error":
+            curves = [[[float(v) for v in 1e3 * wanted[3][1]], [0.0, 0.0]]]
+        saved[figure.name] = curves
+    return saved, signals
 
 
 def test_figures_show_the_graders_curves_whatever_draws_them():
-    """Criterion 9 compares each plot's curves with the grader's own signals
-    for its run: the right curve in m or mm, of N or N - 1 points, passes
-    (a constant one where the answer is constant); a zero line, a ramp, a
-    curve with a gap or the wrong face fails."""
-    part_runs, signals = [], {}
+    """A part's figures are compared plot by plot with the grader's own
+    signals for the run they were asked to draw: the right curve in m or mm,
+    of N or N - 1 points, passes (a constant one where the answer is
+    constant); a zero line, a ramp, a curve with a gap, NaN or the wrong face
+    fails; a figure saved into a buffer is found by its bytes."""
     for kind in ("plane", "sphere"):
-        q = reference_q(kind)
-        signals[kind] = grade.figure_signals(kind, q)
-        figures = grade.manifest.PARTS[kind].figures
-        saved = {}
-        for figure in figures:
-            wanted = signals[kind][figure.shows]
-            curves = [[[float(v) for v in 1e3 * wanted[n % len(wanted)][1]], [0.0, 0.0]]
-                      for n in range(figure.curves)]
-            if figure.shows == "task error":
-                curves = [[[float(v) for v in 1e3 * wanted[3][1]], [0.0, 0.0]]]
-            saved[figure.name] = curves
-        part_runs.append(fake_run(kind, {
-            "simulate": {"ok": True, "values": q},
-            "figures": {"ok": True, "values": {
-                "saved": saved, "files": {f.name: {"size": 100, "png": True} for f in figures}}}}))
-    assert grade.check_figures(part_runs)[0], grade.check_figures(part_runs)
-    saved = part_runs[0].steps["figures"]["values"]["saved"]
-    faces = signals["plane"]["faces"]
+        saved, _ = right_curves(kind)
+        assert judge_curves(kind, saved)[0], judge_curves(kind, saved)
+    saved, signals = right_curves("plane")
+    faces = signals["faces"]
     # The y faces stay 25 mm away: a constant curve is their right answer.
     assert np.ptp(faces[2][1]) < 1e-9
-    saved["vs050_plane_distances.png"][2] = [[25.0] * grade.hw.SAMPLES]
-    assert grade.check_figures(part_runs)[0]
+    saved["vs050_plane_distances.png"][2] = [[25.0] * hw.SAMPLES]
+    assert judge_curves("plane", saved)[0]
     # In metres, and one point fewer (plotted against u's time), it passes too.
     saved["vs050_plane_distances.png"][0] = [[float(v) for v in faces[0][1][:-1]]]
-    assert grade.check_figures(part_runs)[0]
-    # Zero lines only, ramps, a gap, the same face six times: each fails.
+    assert judge_curves("plane", saved)[0]
+    # Zero lines only, ramps, a gap, NaN, the same face six times: each fails.
     for curves, what in (
             ([[[0.0, 0.0]]] * 6, "0 plot(s)"),
-            ([[list(np.linspace(0, 50, grade.hw.SAMPLES))]] * 6, "0 plot(s)"),
+            ([[list(np.linspace(0, 50, hw.SAMPLES))]] * 6, "0 plot(s)"),
             ([[[float(v) for v in 1e3 * faces[n][1][:-1]] + [None]] for n in range(6)],
+             "0 plot(s)"),
+            ([[[float(v) for v in 1e3 * faces[n][1][:-1]] + [float("nan")]] for n in range(6)],
              "0 plot(s)"),
             ([[[float(v) for v in 1e3 * faces[0][1]]]] * 6, "not shown: face x max")):
         saved["vs050_plane_distances.png"] = curves
-        passed, reason = grade.check_figures(part_runs)
+        passed, reason = judge_curves("plane", saved)
         assert not passed and what in reason, reason
     saved["vs050_plane_distances.png"] = [[[0.0, 0.0]]] * 6
-    assert grade.check_figures([part_runs[0]])[1].startswith(
-        "part 1: vs050_plane_distances.png: 0 plot(s) draw the tip's distance to each plane, "
-        "one subplot per plane as the grader computes it for your parameters on the "
-        "homework's targets, it needs 6 (one per face; not shown: face x min")
-    part_runs[1].steps["figures"]["values"]["files"]["vs050_sphere_task_error.png"]["png"] = False
-    assert grade.check_figures([part_runs[1]]) == (
-        False, "part 2: vs050_sphere_task_error.png is not a PNG image")
+    assert judge_curves("plane", saved)[1].startswith(
+        "vs050_plane_distances.png: 0 plot(s) draw the tip's distance to each plane, one "
+        "subplot per plane as the grader's own run computes it with the parameters your "
+        "script was given, it needs 6 (one per face; not shown: face x min")
+    saved, _ = right_curves("sphere")
+    files = {f.name: {"size": 100, "png": True} for f in manifest.PARTS["sphere"].figures}
+    files["vs050_sphere_task_error.png"]["png"] = False
+    assert judge_curves("sphere", saved, files) == (
+        False, "vs050_sphere_task_error.png is not a PNG image")
+    # Saved into a BytesIO, then written: the file's bytes name the curves.
+    files["vs050_sphere_task_error.png"] = {"size": 100, "png": True, "sha256": "ab12"}
+    saved["sha256:ab12"] = saved.pop("vs050_sphere_task_error.png")
+    assert judge_curves("sphere", saved, files)[0]
+
+
+def fake_run(kind, steps):
+    """A Run read from ``steps`` (name -> record), as the grader keeps them."""
+    from types import SimpleNamespace
+
+    return runs.Run(kind, sandbox.Outcome(), sandbox.Limits(), 120, steps,
+                    SimpleNamespace(strays=0, runner_error=None, awaited=None))
 
 
 def test_a_run_that_does_not_move_earns_nothing_on_motion():
     """A run frozen at q(0): every motion criterion fails. One it would have
     passed (it never leaves the cube) fails with that reason; one that fails
     on its own (its segments miss) says so."""
-    q = np.tile(grade.hw.INITIAL_Q, (grade.hw.SAMPLES, 1))
+    q = np.tile(hw.INITIAL_Q, (hw.SAMPLES, 1))
     run = fake_run("plane", {"simulate": {"ok": True, "values": q},
                              "hidden": {"ok": True, "values": q}})
-    inputs = grade.draw_inputs(1)
-    passed, reason = grade.check_cube(run, inputs)
+    inputs = draw_inputs(1)
+    passed, reason = checks.check_cube(run, inputs)
     assert not passed and "the tip does not approach its targets" in reason
-    passed, reason = grade.check_cube_ends(run, inputs)
+    passed, reason = checks.check_cube_ends(run, inputs)
     assert not passed and "miss" in reason
-    passed, reason = grade.check_smooth([run])
+    passed, reason = checks.check_smooth(run)
     assert not passed and "does not approach" in reason
+
+
+#: Every criterion judged on a run of the grader's, with the run it needs.
+MOTION = {"cube": ("plane", checks.check_cube), "cube_ends": ("plane", checks.check_cube_ends),
+          "plane_smooth": ("plane", lambda run, inputs: checks.check_smooth(run)),
+          "sphere": ("sphere", checks.check_sphere),
+          "sphere_targets": ("sphere", checks.check_sphere_targets),
+          "sphere_smooth": ("sphere", lambda run, inputs: checks.check_smooth(run))}
+
+
+@pytest.mark.parametrize("key", list(MOTION))
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_nothing_that_is_not_finite_passes_a_criterion(key, bad):
+    """The reference's own run with one entry made NaN or infinite, at the
+    start, in the middle or at the last sample, on the homework's targets or
+    on the grader's: every criterion on the motion fails, saying that the
+    run holds a value that is not finite, never PASS."""
+    kind, check = MOTION[key]
+    q = reference_q(kind)
+    inputs = draw_inputs(1)
+    inputs.plane_targets, inputs.sphere_targets = hw.PLANE_TARGETS, hw.SPHERE_TARGETS
+    whole = {"simulate": {"ok": True, "values": q.tolist()},
+             "hidden": {"ok": True, "values": q.tolist()}}
+    assert check(fake_run(kind, whole), inputs)[0], "the unbroken run must pass"
+    for step in ("simulate", "hidden"):
+        if key.endswith("smooth") and step == "hidden":
+            continue         # smoothness is judged on the homework's targets only
+        for sample in (0, hw.SAMPLES // 2, hw.SAMPLES - 1):
+            broken = q.copy()
+            broken[sample, 3] = bad
+            steps = dict(whole, **{step: {"ok": True, "values": broken.tolist()}})
+            passed, reason = check(fake_run(kind, steps), inputs)
+            assert not passed and "NaN or infinite" in reason, (key, step, sample, reason)
 
 
 def fake_rows(kind, found):
     return fake_run(kind, {"rows": {"ok": True, "values": [
-        {"W": W.tolist(), "w": w.tolist()} for W, w in found]}})
+        {"W": W if isinstance(W, list) else np.asarray(W).tolist(),
+         "w": np.asarray(w).tolist()} for W, w in found]}})
 
 
 def test_rows_are_compared_up_to_order_and_positive_scaling():
     """The constraint check against the grader's own rows: equivalent rows
     pass, each kind of wrong row fails with its name, NaN is rejected."""
-    inputs = grade.draw_inputs(7)
+    inputs = draw_inputs(7)
     centre, half = inputs.row_cube
-    faces = [(n, offset) for _, n, offset in grade.hw.cube_faces(centre, half)]
-    own = [grade.hw.plane_rows(q, faces, inputs.row_vfi_gain)
+    faces = [(n, offset) for _, n, offset in hw.cube_faces(centre, half)]
+    own = [hw.plane_rows(q, faces, inputs.row_vfi_gain)
            for q in inputs.row_configurations]
     permutation = [3, 0, 5, 1, 4, 2]
     cases = {
         "same": (own, True, None),
         "reordered and scaled": ([(2.5 * W[permutation], 2.5 * w[permutation])
                                   for W, w in own], True, None),
+        "in mm, float32": ([((1e3 * W).astype(np.float32), (1e3 * w).astype(np.float32))
+                            for W, w in own], True, None),
         "one row scaled by 0.1": ([(W * np.r_[0.1, 1, 1, 1, 1, 1][:, None],
                                     w * np.r_[0.1, 1, 1, 1, 1, 1]) for W, w in own], True, None),
         "a duplicate row": ([(np.vstack([W, W[:1]]), np.r_[w, w[:1]]) for W, w in own],
                             True, None),
+        "a row 0 qdot <= 1": ([(np.vstack([W, np.zeros(6)]), np.r_[w, 1.0]) for W, w in own],
+                              True, None),
         "w as a column": ([(W, w[:, None]) for W, w in own], True, None),
         "a flipped row": ([(W * np.r_[-1, 1, 1, 1, 1, 1][:, None],
                             w * np.r_[-1, 1, 1, 1, 1, 1]) for W, w in own], False,
-                          "the row of face x min has its sign flipped"),
+                          "the row of face x min: its sign is flipped (W and w both)"),
         "a row dropped": ([(W[1:], w[1:]) for W, w in own], False,
                           "the row of face x min is missing"),
-        "eta_d doubled": ([(W, 2 * w) for W, w in own], False, "is missing"),
+        "eta_d doubled": ([(W, 2 * w) for W, w in own], False,
+                          "every w is 2 times eta_d d: the VFI gain in your rows is"),
         "an extra row": ([(np.vstack([W, np.eye(6)[:1]]), np.r_[w, 0.5])
                           for W, w in own], False, "your row(s) 7 are none of the VFI rows"),
         "NaN": ([(W, np.r_[w[:5], np.nan]) for W, w in own], False,
                 "holds NaN or infinite values"),
+        "inf": ([(W * np.r_[np.inf, 1, 1, 1, 1, 1][:, None], w) for W, w in own], False,
+                "holds NaN or infinite values"),
         "empty": ([(np.zeros((0, 6)), np.zeros(0)) for _ in own], False,
                   "no constraint rows at all"),
-        "W transposed": ([(W.T, w) for W, w in own], False, "none of the VFI rows"),
+        "W transposed": ([(W.T, w) for W, w in own], False,
+                         "every row of the VFI is missing; your row(s) 1, 2, 3, 4, 5, 6 are "
+                         "none of the VFI rows"),
+        "ragged": ([([[1.0] * 6, [1.0] * 5], w[:2]) for W, w in own], False,
+                   "not an array of numbers"),
     }
     for name, (found, passes, message) in cases.items():
-        passed, reason = grade.check_plane_rows(fake_rows("plane", found), inputs)
+        passed, reason = checks.check_plane_rows(fake_rows("plane", found), inputs)
         assert passed == passes, f"{name}: {reason}"
         if message:
             assert message in reason, f"{name}: {reason}"
     # The sphere's one row, and the VFI on the distance instead of its square.
     centre, radius = inputs.row_sphere
-    own = [grade.hw.sphere_row(q, centre, radius, inputs.row_vfi_gain)
+    own = [hw.sphere_row(q, centre, radius, inputs.row_vfi_gain)
            for q in inputs.row_configurations]
-    assert grade.check_sphere_row(fake_rows("sphere", [(3 * W, 3 * w) for W, w in own]),
-                                  inputs)[0]
+    assert checks.check_sphere_row(fake_rows("sphere", [(3 * W, 3 * w) for W, w in own]),
+                                   inputs)[0]
     by_distance = []
     for W, w in own:
         D = radius ** 2 - w[0] / inputs.row_vfi_gain
         d = np.sqrt(D)
         by_distance.append((W / (2 * d), np.array([inputs.row_vfi_gain * (radius - d)])))
-    passed, reason = grade.check_sphere_row(fake_rows("sphere", by_distance), inputs)
-    assert not passed and "the row of the entry sphere" in reason
+    passed, reason = checks.check_sphere_row(fake_rows("sphere", by_distance), inputs)
+    assert not passed and "the VFI is on the distance d, not its square" in reason
 
 
 def test_geometry_rows_agree_with_dq_robotics():
@@ -576,18 +627,18 @@ def test_geometry_rows_agree_with_dq_robotics():
     finally:
         sys.path.pop(0)
     robot = VS050RobotDH.kinematics()
-    inputs = grade.draw_inputs(11)
+    inputs = draw_inputs(11)
     centre, half = inputs.row_cube
-    faces = grade.hw.cube_faces(centre, half)
+    faces = hw.cube_faces(centre, half)
     given = planes.cube_planes(centre[0] * i_ + centre[1] * j_ + centre[2] * k_, half)
     c, radius = inputs.row_sphere
     for q in inputs.row_configurations:
         W, w, _ = planes.plane_constraint(robot, given, 3.3)(q)
-        own_W, own_w = grade.hw.plane_rows(q, [(n, o) for _, n, o in faces], 3.3)
+        own_W, own_w = hw.plane_rows(q, [(n, o) for _, n, o in faces], 3.3)
         assert np.allclose(W, own_W, atol=1e-14) and np.allclose(w, own_w, atol=1e-14)
         W, w, _ = sphere.sphere_constraint(robot, 3.3, c[0] * i_ + c[1] * j_ + c[2] * k_,
                                            radius)(q)
-        own_W, own_w = grade.hw.sphere_row(q, c, radius, 3.3)
+        own_W, own_w = hw.sphere_row(q, c, radius, 3.3)
         assert np.allclose(W, own_W, atol=1e-14) and np.allclose(w, own_w, atol=1e-14)
 
 
@@ -611,7 +662,7 @@ def test_each_grades_every_entry_of_a_class(tmp_path, starter_files):
                             capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stdout + result.stderr
-    assert result.stdout.count("0/10 criteria passed") == 4
+    assert result.stdout.count(f"0/{len(CRITERIA)} criteria passed") == 4
     with open(out / "summary.csv") as handle:
         rows = list(csv.DictReader(handle))
     assert [(row["submission"], row["entry"]) for row in rows] == [
@@ -640,13 +691,13 @@ def test_a_grader_failure_on_one_submission_does_not_stop_the_class(tmp_path, mo
     def broken(path, *args, **kwargs):
         if path.name == "alice":
             raise RuntimeError("a bug in the grader")
-        return grade.grader_failure(path.name, ValueError("not reached"))
+        return reports.grader_failure(path.name, ValueError("not reached"))
 
     monkeypatch.setattr(grade, "grade", broken)
     grade.main(["--each", str(tmp_path / "class"), "--out", str(tmp_path / "out")])
     assert "a bug in the grader" in (tmp_path / "out" / "alice.txt").read_text()
     assert (tmp_path / "out" / "bob.json").is_file()
-    assert re.search(r"^alice +0/10", capsys.readouterr().out, re.M)
+    assert re.search(rf"^alice +0/{len(CRITERIA)}", capsys.readouterr().out, re.M)
 
 
 # ----------------------------------------------------------- the starter --
@@ -655,11 +706,11 @@ def test_starter_has_the_interface_and_states_the_task(starter_files):
     folder, _ = starter_files
     assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.py")
                   if "dq8_check" not in p.parts) == sorted(
-        [file.path for file in grade.manifest.FILES] + ["check.py"])
+        [file.path for file in manifest.FILES] + ["check.py"])
     # The self-check's judge is the grader's modules and numbers, no reference.
     judge = {p.name for p in (folder / "dq8_check").rglob("*.py")}
-    assert judge == set(grade.manifest.GRADER_MODULES) | {"homework_tolerances.py"}
-    for file in grade.manifest.FILES:
+    assert judge == set(manifest.GRADER_MODULES) | {"homework_tolerances.py"}
+    for file in manifest.FILES:
         text = (folder / file.path).read_text()
         assert "SOLUTION" not in text and "# STARTER" not in text, file.path
     plane = (folder / "vs050_plane_constraints.py").read_text()
@@ -679,7 +730,7 @@ def test_starter_has_the_interface_and_states_the_task(starter_files):
     assert "set_inequality_constraint" not in (folder / "vs050_common.py").read_text()
     # The grader's numbers ship without the reference-only regions, in the
     # starter and in the self-check's judge alike.
-    handed_out = starter.strip_reference(grade.manifest.TOLERANCES.read_text())
+    handed_out = starter.strip_reference(manifest.TOLERANCES.read_text())
     assert (folder / "homework_tolerances.py").read_text() == handed_out
     judges = list((folder / "dq8_check").rglob("homework_tolerances.py"))
     assert len(judges) == 1 and judges[0].read_text() == handed_out

@@ -23,7 +23,8 @@ from pathlib import Path
 
 import pytest
 
-from robots.homework import grade, manifest, sandbox
+from robots.homework import manifest, runs, sandbox
+from robots.homework.inputs import draw_inputs
 
 from conftest import ROOT, SOLUTIONS
 from isolation_kit import MACHINES, processes_with, run_one
@@ -88,8 +89,8 @@ def probed(tmp_path_factory, server):
     (submission / "robots" / "__init__.py").write_text(
         PROBE.replace("PORT", str(port)).replace("ALLOWED_NAMES", repr(IMPORTS)))
     box = sandbox.Sandbox()
-    outcome = grade.sandboxed_run(box, "model", submission, folder / "run", 60,
-                                  grade.draw_inputs(1)).outcome
+    outcome = runs.sandboxed_run(box, "model", submission, folder / "run", 60,
+                                  draw_inputs(1)).outcome
     line = next(line for line in outcome.stdout.splitlines() if line.startswith("PROBE "))
     return json.loads(line[len("PROBE "):]), outcome, submission, connections
 
@@ -158,8 +159,8 @@ def test_the_cpu_time_limit_is_named(tmp_path):
         "import resource\nresource.setrlimit(resource.RLIMIT_CPU, (1, 60))\n"
         "while True:\n    pass\n")
     box = sandbox.Sandbox()
-    run = grade.sandboxed_run(box, "model", submission, tmp_path / "run", 60,
-                              grade.draw_inputs(1))
+    run = runs.sandboxed_run(box, "model", submission, tmp_path / "run", 60,
+                              draw_inputs(1))
     outcome = run.outcome
     assert outcome.exit_code == 128 + 24
     assert run.value("fkm") == (None, "the run was killed (SIGXCPU): it reached the "

@@ -19,9 +19,11 @@ import nbformat
 import numpy as np
 import pytest
 
-from robots.homework import grade, rubric, starter
+from robots.homework import criteria as checks, manifest, rubric, starter
+from robots.homework.inputs import draw_inputs
 from robots.homework import geometry as hw
-from robots.homework.grade import tolerances as t
+
+t = manifest.load_tolerances()
 
 from conftest import LESSON, ROOT, SOLUTIONS
 
@@ -37,8 +39,9 @@ STATED = {
     "CONSTRAINT_TOLERANCE": [f"never\n  below $-{1e3 * t.CONSTRAINT_TOLERANCE:g}$ mm",
                              f"never pass more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond"],
     "END_POINT_TOLERANCE": [f"within {1e3 * t.END_POINT_TOLERANCE:g} mm of its target"],
-    "MAX_VELOCITY_STEP_CUBE": [f"by more than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (cube)"],
-    "MAX_VELOCITY_STEP_SPHERE": [f"or {t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (sphere)"],
+    "MAX_VELOCITY_CHANGE": [f"by more than {t.MAX_VELOCITY_CHANGE:g} rad/s within"],
+    "SMOOTHNESS_WINDOW": [f"within any {t.SMOOTHNESS_WINDOW} steps "
+                          f"({1e3 * t.SMOOTHNESS_WINDOW * t.TAU:.0f} ms)"],
     "FIGURE_POINTS": [f"at least {t.FIGURE_POINTS}"],
     "FIGURE_TOLERANCE": [f"within {t.FIGURE_TOLERANCE:.0%} of its largest value"],
     "APPROACH_FRACTION": [f"at most {t.APPROACH_FRACTION:g} times as far"],
@@ -51,13 +54,15 @@ STATED = {
 #: The reference's parameter ranges: for instructors and tests, never stated
 #: to students (the choice is theirs).
 REFERENCE_ONLY = {"GAIN_RANGE", "DAMPING_RANGE", "VFI_GAIN_RANGE"}
+#: Read by the grader but not a threshold: the sampling time, stated as tau.
+NOT_A_THRESHOLD = {"TAU"}
 
 
 def used_by_the_grader():
     """The numbers of homework_tolerances that the grader's code reads."""
     code = "\n".join((ROOT / "robots" / "homework" / name).read_text()
-                     for name in ("grade.py", "submissions.py", "geometry.py"))
-    return set(re.findall(r"tolerances\.([A-Z][A-Z0-9_]+)", code))
+                     for name in manifest.GRADER_MODULES)
+    return set(re.findall(r"tolerances\.([A-Z][A-Z0-9_]+)", code)) - NOT_A_THRESHOLD
 
 
 def statement():
@@ -102,19 +107,22 @@ def test_the_starters_readme_and_docstrings_state_them_too(tmp_path):
                    f"below -{1e3 * t.CONSTRAINT_TOLERANCE:g} mm",
                    f"more than {1e3 * t.CONSTRAINT_TOLERANCE:g} mm beyond",
                    f"within {1e3 * t.END_POINT_TOLERANCE:g} mm",
-                   f"more than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (part 1)",
-                   f"or {t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (part 2)",
+                   f"more than {t.MAX_VELOCITY_CHANGE:g} rad/s within any "
+                   f"{t.SMOOTHNESS_WINDOW} steps",
                    f"at least {t.FIGURE_POINTS} points",
                    f"within {t.PLANE_TARGET_HALF_SIDE:g} m",
                    f"x from {t.SPHERE_TARGET_X[0]:g} to {t.SPHERE_TARGET_X[1]:g} m",
                    f"z from {t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m",
-                   "pip install --pre dqrobotics==", "Python 3.10 or newer"):
+                   "pip install --pre dqrobotics==", "dqrobotics-pyplot==",
+                   "Python 3.11 or newer",
+                   f"ending within {1e3 * t.END_POINT_TOLERANCE:g} mm of where it should",
+                   "A margin on d_safe (a smaller safe zone) is not part of the answer"):
         assert phrase in readme, phrase
     # As many criteria as the grader judges, each listed once.
     bullets = re.findall(r"^- ", (folder / "README.txt").read_text(), flags=re.M)
-    assert len(bullets) == len(grade.CRITERIA)
-    assert f"judges {len(grade.CRITERIA)} criteria" in readme
-    for part in grade.manifest.PARTS.values():
+    assert len(bullets) == len(manifest.CRITERIA)
+    assert f"judges {len(manifest.CRITERIA)} criteria" in readme
+    for part in manifest.PARTS.values():
         docstring = (folder / part.script).read_text().split('"""')[1]
         assert "runs the motion itself" in docstring and "homework_tolerances.py" in docstring
     # The 0.2 m of an older box is gone: the grader's box is stated once.
@@ -175,7 +183,7 @@ def test_the_shipped_starter_holds_none_of_the_references_parameter_values(tmp_p
                 if any(np.isclose(value, s, rtol=1e-9, atol=0) for s in secret):
                     found.setdefault(path.name, []).append(match[0])
     assert not found, f"the starter gives the reference's parameters away: {found}"
-    handed_out = grade.manifest.load_tolerances(folder / "homework_tolerances.py")
+    handed_out = manifest.load_tolerances(folder / "homework_tolerances.py")
     assert not [name for name in dir(handed_out) if name.endswith("_RANGE")]
     assert "REFERENCE ONLY" not in (folder / "homework_tolerances.py").read_text()
     assert "DEFAULTS = ControlParameters(gain=1.0, damping=1.0, vfi_gain=1.0)" in (
@@ -228,10 +236,11 @@ def dq(points):
 
 def measure(q, targets, kind):
     """What the grader measures on one run: the worst crossing, the worst
-    end-point error and the largest velocity step."""
+    end-point error and the largest change of a joint velocity within the
+    smoothness window."""
     flange, tip, direction = hw.shaft(q)
     if kind == "plane":
-        crossing = -hw.cube_distances(tip).min()
+        crossing = -rubric.cube_distances(tip, hw.CUBE_CENTRE, hw.CUBE_HALF_SIDE).min()
         low, high = hw.CUBE_CENTRE - hw.CUBE_HALF_SIDE, hw.CUBE_CENTRE + hw.CUBE_HALF_SIDE
         ends = np.clip(targets, low, high)
     else:
@@ -240,7 +249,8 @@ def measure(q, targets, kind):
         crossing = distance[entry:].max() - hw.SPHERE_RADIUS
         ends = targets
     short = np.linalg.norm(tip[hw.SEGMENT_ENDS] - ends, axis=1).max()
-    step = rubric.largest_velocity_step(rubric.joint_velocities(q, hw.TAU), hw.SEGMENT_ENDS)
+    step = rubric.velocity_changes(rubric.joint_velocities(q, hw.TAU), hw.SEGMENT_ENDS,
+                                   t.SMOOTHNESS_WINDOW).max()
     return crossing, short, step
 
 
@@ -254,7 +264,7 @@ def test_the_reference_keeps_a_margin_at_the_corners_of_the_ranges(parts):
     for corner in product(t.GAIN_RANGE, t.DAMPING_RANGE, t.VFI_GAIN_RANGE):
         parameters = common.ControlParameters(*corner)
         for draw in (None, 1, 2):
-            inputs = grade.draw_inputs(draw) if draw else None
+            inputs = draw_inputs(draw) if draw else None
             for kind, module, homework in (("plane", planes, hw.PLANE_TARGETS),
                                            ("sphere", sphere, hw.SPHERE_TARGETS)):
                 targets = homework if inputs is None else getattr(inputs, f"{kind}_targets")
@@ -267,9 +277,8 @@ def test_the_reference_keeps_a_margin_at_the_corners_of_the_ranges(parts):
                     if value > worst.get(key, (-np.inf,))[0]:
                         worst[key] = (value, corner, draw)
     limits = {"crossing": 0.5 * t.CONSTRAINT_TOLERANCE, "short": 0.5 * t.END_POINT_TOLERANCE}
-    steps = {"plane": 0.8 * t.MAX_VELOCITY_STEP_CUBE, "sphere": 0.8 * t.MAX_VELOCITY_STEP_SPHERE}
     over = {key: value for key, value in worst.items()
-            if value[0] > (steps[key[0]] if key[1] == "step" else limits[key[1]])}
+            if value[0] > (0.8 * t.MAX_VELOCITY_CHANGE if key[1] == "step" else limits[key[1]])}
     assert not over, f"worst (value, corner, draw) over the margin: {over}; all: {worst}"
 
 
@@ -283,13 +292,20 @@ class Recorded:
         return self.q.tolist(), None
 
 
-#: What the solutions page calls wrong, with the criterion that must fail and
-#: by how much at least (measure / threshold): no reason on a threshold's edge.
+#: What the solutions page calls wrong, and the runs the issues named, with
+#: the criterion that must fail and by how much at least (measure /
+#: threshold): no reason on a threshold's edge.
 #: (label, (eta, lambda^2, eta_d), part, measure, factor)
 WRONG = [
-    ("eta_d = 100: the tip stopped at a face in one step", (4.0, 0.01, 100.0), "plane",
-     "step", 2.0),
+    ("eta_d = 100, cube: the tip stopped at a face in one step", (4.0, 0.01, 100.0),
+     "plane", "step", 1.5),
+    ("eta_d = 100, sphere: the shaft's line slammed against the border", (4.0, 0.01, 100.0),
+     "sphere", "step", 1.1),
     ("eta = 10: the shaft swept across the sphere", (10.0, 0.01, 5.0), "sphere", "step", 1.4),
+    ("eta 5, lambda^2 1e-4, eta_d 20: a peak joint speed of 1.71 rad/s", (5.0, 1e-4, 20.0),
+     "sphere", "step", 1.1),
+    ("eta 5, lambda^2 1e-4, eta_d 10: a peak of 1.75 rad/s, no one step over 0.7 rad/s",
+     (5.0, 1e-4, 10.0), "sphere", "step", 1.1),
     ("eta_d = 1: still short of a face", (4.0, 0.01, 1.0), "plane", "short", 1.8),
     ("eta = 2: short of a target while the shaft pivots", (2.0, 0.01, 5.0), "sphere",
      "short", 2.0),
@@ -306,25 +322,23 @@ def test_what_the_solutions_call_wrong_fails_with_a_margin(parts, label, paramet
                        else (sphere, hw.SPHERE_TARGETS))
     q = np.asarray(module.simulate(common.ControlParameters(*parameters), dq(targets)).q)
     crossing, short, step = measure(q, targets, kind)
-    threshold = {"short": t.END_POINT_TOLERANCE,
-                 "step": {"plane": t.MAX_VELOCITY_STEP_CUBE,
-                          "sphere": t.MAX_VELOCITY_STEP_SPHERE}[kind]}[name]
+    threshold = {"short": t.END_POINT_TOLERANCE, "step": t.MAX_VELOCITY_CHANGE}[name]
     value = {"short": short, "step": step}[name]
     assert value > factor * threshold, (label, value, threshold)
     if name == "step":
         # The grader's own check, on this trajectory, says so.
-        other = "sphere" if kind == "plane" else "plane"
-        other_q = np.asarray((sphere if kind == "plane" else planes).simulate(
-            common.ControlParameters(*parameters)).q)
-        passed, reason = grade.check_smooth([Recorded(kind, q), Recorded(other, other_q)])
-        assert not passed and "jumps by" in reason, reason
+        passed, reason = checks.check_smooth(Recorded(kind, q))
+        assert not passed and "a joint velocity changes by" in reason, reason
+    if "peak" in label:
+        peak = np.abs(rubric.joint_velocities(q, hw.TAU)).max()
+        assert f"{peak:.2f} rad/s" in label, (label, peak)
 
 
 def test_the_reference_passes_the_graders_smooth_check(parts):
     common, planes, sphere = parts
-    passed, reason = grade.check_smooth([Recorded("plane", planes.simulate().q),
-                                         Recorded("sphere", sphere.simulate().q)])
-    assert passed, reason
+    for kind, module in (("plane", planes), ("sphere", sphere)):
+        passed, reason = checks.check_smooth(Recorded(kind, module.simulate().q))
+        assert passed, reason
 
 
 def test_the_rubric_leaves_out_only_the_target_switches():
@@ -334,10 +348,29 @@ def test_the_rubric_leaves_out_only_the_target_switches():
     steady = np.zeros(hw.SAMPLES - 1)
     steady[ends[0]:] = 1.0                  # u jumps as segment 2 starts
     q = np.cumsum(np.r_[0.0, tau * steady])[:, None] * np.ones(6)
-    assert rubric.judge_smooth(q, tau, ends, 0.3)[0]
+    assert rubric.judge_smooth(q, tau, ends, 0.3, t.SMOOTHNESS_WINDOW)[0]
     for shift in (-1, 1):
         late = np.zeros(hw.SAMPLES - 1)
         late[ends[0] + shift:] = 1.0
         q = np.cumsum(np.r_[0.0, tau * late])[:, None] * np.ones(6)
-        passed, step, at, _ = rubric.judge_smooth(q, tau, ends, 0.3)
+        passed, step, at, _ = rubric.judge_smooth(q, tau, ends, 0.3, 1)
         assert not passed and np.isclose(step, 1.0) and np.isclose(at, tau * (ends[0] + shift))
+
+
+def test_the_window_adds_up_small_steps_and_sees_chatter():
+    """Steps of 0.3 rad/s, each under the limit alone, changing sign every
+    step (chatter): over the window they add up past the limit; the same
+    steps spread one per window do not."""
+    tau, ends, window = hw.TAU, hw.SEGMENT_ENDS, t.SMOOTHNESS_WINDOW
+    limit = t.MAX_VELOCITY_CHANGE
+    step = 0.9 * limit * 2 / window       # window / 2 steps of it exceed the limit
+    chatter = np.zeros(hw.SAMPLES - 1)
+    chatter[100:100 + window] = step * (np.arange(window) % 2)
+    q = np.cumsum(np.r_[0.0, tau * chatter])[:, None] * np.ones(6)
+    passed, change, _, _ = rubric.judge_smooth(q, tau, ends, limit, window)
+    assert not passed and change > limit
+    assert step < limit             # no one step of it is over the limit
+    spread = np.zeros(hw.SAMPLES - 1)
+    spread[100::2 * window] = step
+    q = np.cumsum(np.r_[0.0, tau * spread])[:, None] * np.ones(6)
+    assert rubric.judge_smooth(q, tau, ends, limit, window)[0]

@@ -8,7 +8,7 @@ import zipfile
 
 import pytest
 
-from robots.homework import grade, submissions
+from robots.homework import grade, report as reports, submissions
 
 from submission_kit import ALL, failed, graded, reasons, reference
 
@@ -180,7 +180,7 @@ def test_class_entries_get_unique_names_and_skipped_ones_a_reason(tmp_path):
 def test_report_file_names_are_safe(tmp_path):
     assert submissions.report_name(tmp_path / "alice.ZIP") == "alice"
     assert submissions.report_name(tmp_path / "../x\ny") == "x_y"
-    assert grade.printable("ok\rFAIL\x1b[2K\u202e") == "ok\\rFAIL\\u001b[2K\\u202e"
+    assert reports.printable("ok\rFAIL\x1b[2K\u202e") == "ok\\rFAIL\\u001b[2K\\u202e"
 
 
 # ------------------------------------------- correct work in every form --
@@ -264,4 +264,4 @@ def test_a_malformed_zip_is_refused_with_a_reason_and_no_internal_path(tmp_path,
     report = grade.grade(archive, sandboxed=False, seed=1)
     assert failed(report) == ALL
     assert all(message in reason for reason in reasons(report).values())
-    assert "please report it" not in grade.format_report(report)
+    assert "please report it" not in reports.format_report(report)
