@@ -16,10 +16,12 @@ constraint(q) must return the row W, w of the line-to-point VFI on the
 squared distance D from the centre to the shaft's line,
 J_D qdot <= eta_d (D_safe - D) with D_safe = radius^2 (scaled by any
 positive factor); DEFAULTS (your parameters); and this script with
---figures DIR. The grader runs the motion itself: at every step of its own
-control loop, on the homework's targets and on four of its own, it asks your
-model for the pose and its Jacobian and your constraint for its rows, and
-it compares your figures with its own run (see homework_tolerances.py).
+--figures DIR and --gain, --damping, --vfi-gain of its own. The grader runs
+the motion itself: at every step of its own control loop, on the homework's
+targets and on four of its own, it asks your model for the pose and its
+Jacobian and your constraint for its rows, checks them against its own, and
+moves the robot with your DEFAULTS; it compares your figures with its own
+run for the parameters it gave the script (see homework_tolerances.py).
 
 The shaft's line. The shaft lies along the z axis of the tip frame, so in
 the base frame its Pluecker line has direction l = Ad(r, k) and moment
@@ -61,8 +63,8 @@ nearly touches the skin. A deeper target would need a longer shaft or a
 second VFI on s (for example on the flange's distance to p2).
 
 The parameters (DEFAULTS) and why; the same as for the plane constraints,
-measured the same way (largest step of u away from target switches, peak
-joint speed, crossing of the border).
+measured the same way (largest change of u within 5 steps away from target
+switches, peak joint speed, crossing of the border).
 - gain eta = 4 /s. This task is the harder one to keep smooth. When the
   tip sweeps sideways the line crosses p2, and as it moves out again on the
   other side the VFI's row starts to bind (at 4.10 s and 8.05 s): the
@@ -70,7 +72,9 @@ joint speed, crossing of the border).
   (D_safe - D), and then holds it there. That switch of the QP's
   active set puts a corner in u whose size grows with the tip's speed, that
   is with eta: measured 0.336 rad/s in one step at eta = 4 and 1.790 at
-  eta = 10 (the solutions page's "why these gains" table). Below 4 the damping, acting on a robot that must pivot
+  eta = 10, and 0.687 and 2.071 rad/s within 5 steps, the grader's measure
+  (the solutions page's "why these gains" table). Below 4 the damping, acting
+  on a robot that must pivot
   about the incision, slows the task so much that at eta = 2 the tip is still
   1.2 mm short of a target when the segment ends. With eta = 4 every target is
   reached to within 0.03 mm and the peak joint speed is 0.82 rad/s.

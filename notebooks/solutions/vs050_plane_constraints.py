@@ -6,10 +6,9 @@ The task. A translation controller (tau = 0.01 s) takes the tip of the 20 cm
 shaft to four targets in order, 4 s of simulated time each:
 0.60 i + 0.08 k, 0.20 i + 0.15 k, 0.45 i + 0.08 k and 0.45 i + 0.0 k.
 Six planes bound a cube of side 5 cm centred at p1 = 0.45 i + 0.08 k, and one
-point-to-plane VFI per plane keeps the tip inside it. The first, second and
-fourth targets lie outside the cube, so the tip can only get as close as the
-cube allows: it ends at the cube's point nearest to the target. The third is
-the cube's centre and is reached.
+point-to-plane VFI per plane keeps the tip inside it, and each segment must
+end as close to its target as the cube allows (the target itself when it
+lies inside).
 
 What the grader calls (keep these names and signatures):
 cube_planes() for the homework's cube; plane_constraint(robot, planes,
@@ -17,10 +16,12 @@ vfi_gain) with a robot, six planes (name, n + E_ d) and a VFI gain of its
 own, whose constraint(q) must return the rows W, w of one point-to-plane
 VFI per plane, -J_d qdot <= eta_d d (in any order, each row scaled by any
 positive factor); DEFAULTS (your parameters); and this script with
---figures DIR. The grader runs the motion itself: at every step of its own
-control loop, on the homework's targets and on four of its own, it asks your
-model for the pose and its Jacobian and your constraint for its rows, and
-it compares your figures with its own run (see homework_tolerances.py).
+--figures DIR and --gain, --damping, --vfi-gain of its own. The grader runs
+the motion itself: at every step of its own control loop, on the homework's
+targets and on four of its own, it asks your model for the pose and its
+Jacobian and your constraint for its rows, checks them against its own, and
+moves the robot with your DEFAULTS; it compares your figures with its own
+run for the parameters it gave the script (see homework_tolerances.py).
 
 The planes. A plane is the dual quaternion pi = n + E_ d, with n its unit
 normal and d = <n, p> for any point p of the plane. The signed distance of a
@@ -35,9 +36,9 @@ distance d may shrink at most exponentially: d_dot >= -eta_d d. With
 d_dot = J_d qdot, each plane contributes the row -J_d qdot <= eta_d d.
 
 The parameters (DEFAULTS) and why. "Smooth" is measured on the control
-signal u: its largest change from one step to the next away from the target
-switches (where the set-point jumps and u must jump with it), the peak joint
-speed, and whether the tip ever crosses a face.
+signal u: how much a joint velocity changes within 5 steps away from the
+target switches (where the set-point jumps and u must jump with it), the
+peak joint speed, and whether the tip ever crosses a face.
 - VFI gain eta_d = 5 /s. It does more than brake at a face: every motion
   inside the cube approaches some face, and the tip may approach a face at
   distance d no faster than eta_d d, so eta_d sets the speed of the whole
@@ -72,9 +73,9 @@ speed, and whether the tip ever crosses a face.
   than 84 % of its rate. A damping of 1, as for the lesson's robot with 1 m
   links, would leave the slowest direction about 5 % of it, and the targets
   far from reached after 4 s.
-Measured with these values: peak joint speed 0.8 rad/s, largest step of u
-away from the switches 0.04 rad/s, every segment ends within a micrometre of
-its expected point.
+Measured with these values: peak joint speed 0.8 rad/s, largest change of
+a joint velocity within 5 steps away from the switches 0.19 rad/s (0.04 in
+one step), every segment ends within a micrometre of its expected point.
 """
 from dataclasses import dataclass
 

@@ -48,10 +48,10 @@ GRADER_FILES = manifest.GRADER_MODULES + ("autograder.py",)
 #: grader needs no other).
 PACKAGES = manifest.PACKAGES
 #: The criteria that judge the grader's hidden inputs (its configurations,
-#: targets, cube, sphere and gain): ``build --after-due-date`` shows them to
+#: targets, cube, sphere, gain and figure parameters): ``build --after-due-date`` shows them to
 #: students only after the due date.
-HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "sphere_row",
-                         "sphere", "sphere_targets")
+HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "plane_figures",
+                         "sphere_row", "sphere", "sphere_targets", "sphere_figures")
 #: What of /autograder other users may still read once grading starts: the
 #: venv, the runs' Python. All else (the grader in source/, the submission,
 #: results/, submission_metadata.json with the students' names) is root's.

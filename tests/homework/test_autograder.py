@@ -354,7 +354,8 @@ def test_hidden_input_criteria_can_wait_for_the_due_date():
                   for test in shown["tests"]}
     assert {key for key, seen in visibility.items() if seen == "after_due_date"} == set(
         autograder.HIDDEN_INPUT_CRITERIA)
-    assert visibility["planes"] == visibility["smooth"] == "visible"
+    assert {key for key, seen in visibility.items() if seen == "visible"} == {
+        "planes", "plane_smooth", "sphere_smooth"}
 
 
 def test_make_autograder_target_names_the_zip():

@@ -280,6 +280,10 @@ def test_the_reference_keeps_a_margin_at_the_corners_of_the_ranges(parts):
     over = {key: value for key, value in worst.items()
             if value[0] > (0.8 * t.MAX_VELOCITY_CHANGE if key[1] == "step" else limits[key[1]])}
     assert not over, f"worst (value, corner, draw) over the margin: {over}; all: {worst}"
+    # The instructors' page quotes the worst smoothness of each part.
+    page = (ROOT / "book" / "instructors.md").read_text()
+    for kind in ("plane", "sphere"):
+        assert f"{worst[(kind, 'step')][0]:.3f} rad/s" in page, worst[(kind, "step")]
 
 
 class Recorded:
@@ -326,12 +330,26 @@ def test_what_the_solutions_call_wrong_fails_with_a_margin(parts, label, paramet
     value = {"short": short, "step": step}[name]
     assert value > factor * threshold, (label, value, threshold)
     if name == "step":
-        # The grader's own check, on this trajectory, says so.
+        # The grader's own check, on this trajectory, says so, and the
+        # instructors' page quotes the number.
         passed, reason = checks.check_smooth(Recorded(kind, q))
         assert not passed and "a joint velocity changes by" in reason, reason
+        assert f"{value:.3f} rad/s" in (ROOT / "book" / "instructors.md").read_text()
     if "peak" in label:
         peak = np.abs(rubric.joint_velocities(q, hw.TAU)).max()
         assert f"{peak:.2f} rad/s" in label, (label, peak)
+
+
+@pytest.mark.parametrize("parameters, kind, passes", [
+    ((4.0, 0.01, 20.0), "plane", False), ((6.0, 0.01, 5.0), "sphere", True)])
+def test_the_settings_between_the_columns_are_judged_as_the_page_says(parts, parameters,
+                                                                      kind, passes):
+    common, planes, sphere = parts
+    module = planes if kind == "plane" else sphere
+    q = np.asarray(module.simulate(common.ControlParameters(*parameters)).q)
+    value = measure(q, hw.PLANE_TARGETS if kind == "plane" else hw.SPHERE_TARGETS, kind)[2]
+    assert checks.check_smooth(Recorded(kind, q))[0] == passes
+    assert f"{value:.3f} rad/s" in (ROOT / "book" / "instructors.md").read_text()
 
 
 def test_the_reference_passes_the_graders_smooth_check(parts):
