@@ -16,12 +16,13 @@ constraint(q) must return the row W, w of the line-to-point VFI on the
 squared distance D from the centre to the shaft's line,
 J_D qdot <= eta_d (D_safe - D) with D_safe = radius^2 (scaled by any
 positive factor); DEFAULTS (your parameters); and this script with
---figures DIR and --gain, --damping, --vfi-gain of its own. The grader runs
-the motion itself: at every step of its own control loop, on the homework's
-targets and on four of its own, it asks your model for the pose and its
-Jacobian and your constraint for its rows, checks them against its own, and
-moves the robot with your DEFAULTS; it compares your figures with its own
-run for the parameters it gave the script (see homework_tolerances.py).
+--figures DIR and --gain, --damping, --vfi-gain of its own. The grader
+runs the motion itself: at every step of its own control loop, on the
+homework's targets and on four of its own, it asks your model for the pose
+and its Jacobian and your constraint for its rows, checks them against its
+own, and moves the robot with your DEFAULTS; it compares your figures with
+its own run for the parameters it gave the script (see
+homework_tolerances.py).
 
 The shaft's line. The shaft lies along the z axis of the tip frame, so in
 the base frame its Pluecker line has direction l = Ad(r, k) and moment

@@ -16,12 +16,13 @@ vfi_gain) with a robot, six planes (name, n + E_ d) and a VFI gain of its
 own, whose constraint(q) must return the rows W, w of one point-to-plane
 VFI per plane, -J_d qdot <= eta_d d (in any order, each row scaled by any
 positive factor); DEFAULTS (your parameters); and this script with
---figures DIR and --gain, --damping, --vfi-gain of its own. The grader runs
-the motion itself: at every step of its own control loop, on the homework's
-targets and on four of its own, it asks your model for the pose and its
-Jacobian and your constraint for its rows, checks them against its own, and
-moves the robot with your DEFAULTS; it compares your figures with its own
-run for the parameters it gave the script (see homework_tolerances.py).
+--figures DIR and --gain, --damping, --vfi-gain of its own. The grader
+runs the motion itself: at every step of its own control loop, on the
+homework's targets and on four of its own, it asks your model for the pose
+and its Jacobian and your constraint for its rows, checks them against its
+own, and moves the robot with your DEFAULTS; it compares your figures with
+its own run for the parameters it gave the script (see
+homework_tolerances.py).
 
 The planes. A plane is the dual quaternion pi = n + E_ d, with n its unit
 normal and d = <n, p> for any point p of the plane. The signed distance of a

@@ -230,7 +230,9 @@ def both_runs(part_run, hidden_targets, judge):
         verdicts.append((passed, label, text))
     passed = all(ok for ok, _, _ in verdicts)
     if len({text for _, _, text in verdicts}) == 1 and not passed:
-        return False, f"on the homework's targets and on the grader's: {verdicts[0][2]}"
+        text = verdicts[0][2]
+        return False, (text if text.startswith("not run:")
+                       else f"on the homework's targets and on the grader's: {text}")
     # A failure first: it is what the reader needs.
     return passed, "; ".join(f"{label}: {text}" for _, label, text in
                              sorted(verdicts, key=lambda v: v[0]))

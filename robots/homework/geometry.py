@@ -3,8 +3,10 @@
 Everything here comes from the homework's statement (the lesson's section 9),
 independently of the reference solution's constants and of DQ Robotics:
 plain numpy DH products, the tip's translation Jacobian column by column,
-and the two kinds of VFI row the homework asks for. The grader judges a
-submission with these and nothing it reports about itself.
+and the two kinds of VFI row the homework asks for (and, for the grader's
+messages, the rows of two natural mistakes: for the flange, along another
+axis). The grader judges a submission with these and nothing it reports
+about itself; none of it is handed to students.
 Lengths in metres, angles in radians.
 """
 from math import pi

@@ -2,25 +2,27 @@
 (inside the sandbox): ``python -I -B runner.py REQUEST``.
 
 REQUEST is a JSON file from ``robots.homework.sandbox``: which run this is
-(``model``, ``plane`` or ``sphere``), where the submission is, the limits,
-and the numbers of two pipes. It holds none of the grader's inputs. The
+(``model``, ``plane``, ``sphere``, or ``figures`` of a ``part``), where the
+submission is, the limits, and the numbers of two pipes. It holds none of the grader's inputs. The
 runner sets the limits (and, as root in the sandbox, becomes an unprivileged
 user, so that the process limit holds), puts the submission's folder first
 on the path (``-I`` keeps this file's folder off it), says it is ready, and
 then answers the grader's calls, one JSON line each way:
 
 - the grader writes ``{"id": N, "call": NAME, "args": {...}}`` on the calls
-  pipe; the inputs it chose (configurations, a cube, a sphere, a gain) are
-  these arguments, and nothing else brings them here;
+  pipe; the inputs it chose (configurations, a cube, a sphere, a gain, the
+  figure run's parameters) are these arguments, and nothing else brings
+  them here;
 - the runner calls what the homework names (the model's ``fkm`` and
   ``pose_jacobian`` at a given q, the constraint rows ``W, w`` at a given q,
-  ``DEFAULTS``, ``cube_planes()``, the script with ``--figures``) and
+  ``DEFAULTS``, ``cube_planes()``, the script with ``--figures`` and the
+  grader's ``--gain``, ``--damping``, ``--vfi-gain``) and
   writes ``{"id": N, "ok": ..., "values": ..., "error": ...}`` on the
   answers pipe.
 
 The runner judges nothing and integrates nothing: the grader's process runs
-the control loop itself, with the student's kinematics and rows, and
-validates every answer before it uses it. Every exception of the
+the control loop itself and checks every answer against its own
+computation before it uses it (``loop.py``). Every exception of the
 submission is caught and answered; the runner ends with ``os._exit``, so
 that no exit hook of the submission runs after it.
 

@@ -19,7 +19,7 @@ import signal
 import traceback
 
 from . import geometry as hw
-from . import loop, manifest, sandbox
+from . import loop, sandbox
 from .conversation import TAMPERED, Conversation, Invalid, failure_record, numbers
 from .fonts import font_list
 from .inputs import row_shapes
