@@ -25,7 +25,11 @@
    the load event, and the main thread's long tasks until then (the longest,
    and all of them together; budgets 3 s and 200 ms). `python .ci/bench.py load [HTML]` runs this part alone, on
    _build/html by default.
-6. The grader: one grading of the reference, and a class of 30 (the
+6. Exercise 9's check on held-back-style answers (the walls' rows, beside
+   rows that change nothing, or that bind only between two samples): the
+   time of each, and the slowest (``python .ci/bench.py checks`` runs this
+   part alone).
+7. The grader: one grading of the reference, and a class of 30 (the
    reference each) with --jobs 2, in the isolation the machine allows;
    their wall time and the peak memory of the grader's process tree
    (``python .ci/bench.py grading`` runs this part alone).
@@ -111,6 +115,47 @@ def replay_library():
     print(f"a sweep of 8 such runs with a plot of 2 series (the lesson's largest): built in "
           f"{1000 * sweep.build_seconds:.0f} ms, {sweep.data_bytes / 1000:.1f} kB of data "
           f"(limit {MAX_SWEEP_BYTES / 1000:g} kB)")
+
+
+def exercise_checks():
+    """Exercise 9's check on held-back-style answers (issue 36): the walls'
+    rows, alone and beside rows that change nothing, or that change it only
+    between two samples (accepted, as any sampled check would); the time of
+    each and the slowest. The check compares the rows at all 401
+    configurations of the two-wall run: these are its costly answers."""
+    sys.path.insert(0, str(ROOT / "tests" / "lesson"))
+    from exercise_data import I7, LEFT_WALL, N, third_wall, three_walls, two_wall_run
+
+    def with_rows(W_extra, w_extra):
+        def constraint(robot, q):
+            W, w = three_walls(robot, q)
+            return np.vstack([W, W_extra]), np.concatenate([w, w_extra])
+        return constraint
+
+    def sum_of_two(robot, q):
+        W, w = three_walls(robot, q)
+        return np.vstack([W, W[0] + W[1]]), np.append(w, w[0] + w[1])
+
+    cases = {
+        "the walls' rows": three_walls,
+        "and |qdot_i| <= 1e4 rad/s (14 rows that change nothing)":
+            with_rows(np.vstack([I7, -I7]), np.full(2 * N, 1e4)),
+        "and one row that changes nothing": with_rows(np.ones((1, N)), np.array([1e4])),
+        "and the sum of two of its rows": sum_of_two,
+        "and -qdot_7 <= 100 rad/s (binds between samples 29 and 30 only)":
+            with_rows(-I7[6:], np.array([100.0])),
+    }
+    two_wall_run()                                  # the run is the exercise's data
+    heading("exercise 9's check (all 401 configurations of the two-wall run)")
+    timings = {}
+    for name, constraint in cases.items():
+        started, cpu = time.perf_counter(), time.process_time()
+        correct, _ = third_wall(LEFT_WALL, constraint)
+        timings[name] = time.perf_counter() - started
+        print(f"{timings[name]:6.2f} s ({time.process_time() - cpu:.2f} s CPU), "
+              f"{'accepted' if correct else 'rejected'}: {name}")
+    slowest = max(timings, key=timings.get)
+    print(f"slowest: {timings[slowest]:.2f} s, {slowest}")
 
 
 def run_fresh(path):
@@ -516,12 +561,15 @@ def load_figures(html_root):
 def main():
     if sys.argv[1:] == ["grading"]:
         return grading()
+    if sys.argv[1:] == ["checks"]:
+        return exercise_checks()
     if sys.argv[1:2] == ["load"]:
         load_figures(Path(sys.argv[2]) if len(sys.argv) > 2 else ROOT / "_build" / "html")
         report_budgets()
         return
     check = "--check" in sys.argv[1:]
     replay_library()
+    exercise_checks()
     grading()
     heading("notebooks")
     for path in sorted((ROOT / "notebooks").rglob("*.ipynb")):

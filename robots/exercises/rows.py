@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from robots.exercises.feedback import BadInput, array, close
+from robots.exercises.feedback import TOLERANCE, BadInput, array, close
 
 # Rows, normalized to unit W rows, whose bounds differ by less than this
 # (relative to 1 + |bound|) are the same row.
@@ -66,50 +66,98 @@ def same_row(a, b, a_ref, b_ref):
     return close(a, a_ref) and abs(b - b_ref) <= ROW_TOLERANCE * (1 + abs(b_ref))
 
 
+def equal_rows(W, w, W_ref, w_ref):
+    """The boolean matrix (reference row j, answer row i): same_row for
+    every pair at once (inputs normalized). One comparison in numpy instead
+    of one call per pair: exercise 9 compares 21 rows and more at each of
+    401 configurations."""
+    W, w, W_ref, w_ref = (np.asarray(x, float) for x in (W, w, W_ref, w_ref))
+    same_W = np.all(np.abs(W[None, :, :] - W_ref[:, None, :])
+                    <= TOLERANCE + 1e-6 * np.abs(W_ref[:, None, :]), axis=2)
+    same_w = np.abs(w[None, :] - w_ref[:, None]) <= ROW_TOLERANCE * (1 + np.abs(w_ref[:, None]))
+    return same_W & same_w
+
+
 def match(W, w, W_ref, w_ref):
     """For each reference row, the index of a row of (W, w) equal to it up
-    to a positive factor, or None. Inputs are normalized; one answer row may
-    match several equal reference rows (a repeated row changes nothing)."""
-    found = []
-    for a_ref, b_ref in zip(W_ref, w_ref):
-        found.append(next((i for i, (a, b) in enumerate(zip(W, w))
-                           if same_row(a, b, a_ref, b_ref)), None))
-    return found
+    to a positive factor (the first such row), or None. Inputs are
+    normalized; one answer row may match several equal reference rows (a
+    repeated row changes nothing)."""
+    equal = equal_rows(W, w, W_ref, w_ref)
+    return [int(np.argmax(row)) if row.any() else None for row in equal]
 
 
 def restricts(a, b, W, w):
     """Whether the row a x <= b changes the feasible set of W x <= w: True
     when some x with W x <= w has a x > b (by more than CUT_TOLERANCE).
+    :raises ValueError: when W x <= w holds for no x at all."""
+    return bool(restricting_rows(np.atleast_2d(a), np.atleast_1d(b), W, w)[0])
 
-    That is the linear program max a x subject to W x <= w, which SciPy's
-    HiGHS solves exactly, unbounded maxima included. (SciPy is imported here,
-    not with the package: only a check that meets an unexpected row needs it.)
-    :raises ValueError: when W x <= w holds for no x at all.
+
+def restricting_rows(A, b, W, w):
+    """For each row A[i] x <= b[i], whether it changes the feasible set of
+    W x <= w: some x with W x <= w has A[i] x > b[i] (by more than
+    CUT_TOLERANCE). The slab bound proves most rows harmless without a
+    linear program; the others are decided by the linear programs
+    max A[i] x subject to W x <= w, all of them solved at once (see
+    largest_values), which SciPy's HiGHS solves exactly, unbounded maxima
+    included. (SciPy is imported only when a linear program is needed.)
+    :raises ValueError: when W x <= w holds for no x at all (found only
+        when a linear program is solved).
     """
-    if slab_bound(a, W, w) <= b + CUT_TOLERANCE * (1 + abs(b)):
-        return False                 # proven without a linear program
-    from scipy.optimize import linprog
+    A, b = np.asarray(A, float).reshape(len(b), -1), np.asarray(b, float)
+    limit = b + CUT_TOLERANCE * (1 + np.abs(b))
+    found = np.zeros(len(b), dtype=bool)
+    unproven = np.flatnonzero(slab_bounds(A, W, w) > limit)
+    if unproven.size:
+        found[unproven] = largest_values(A[unproven], W, w) > limit[unproven]
+    return found
 
-    result = linprog(-np.asarray(a, float), A_ub=W, b_ub=w, bounds=(None, None),
-                     method="highs")
-    if result.status == 3:           # unbounded: a x grows without end
-        return True
+
+def largest_values(A, W, w):
+    """max A[i] x subject to W x <= w, for every row of A (inf when
+    unbounded), as one linear program: the variables x_1 ... x_k, one copy
+    of x per row, each under its own copy of the rows. The copies share
+    nothing, so an optimum of the sum of A[i] x_i is an optimum of each;
+    one call of HiGHS instead of k. If one of them is unbounded the sum is
+    too, and each is then solved alone (as when HiGHS cannot decide the
+    large program).
+    :raises ValueError: when W x <= w holds for no x at all."""
+    from scipy.optimize import linprog
+    from scipy.sparse import block_diag
+
+    k, n = A.shape
+    W, w = np.asarray(W, float), np.asarray(w, float)
+    result = linprog(-A.reshape(-1), A_ub=block_diag([W] * k, format="csr"),
+                     b_ub=np.tile(w, k), bounds=(None, None), method="highs")
+    if result.status == 0:
+        return np.sum(A * result.x.reshape(k, n), axis=1)
     if result.status == 2:
         raise ValueError("the rows W x <= w hold for no x")
-    if result.status != 0:
-        raise RuntimeError(f"the linear program failed: {result.message}")
-    return -result.fun > b + CUT_TOLERANCE * (1 + abs(b))
+    if k > 1:                        # some copy unbounded, or HiGHS unsure: each alone
+        return np.concatenate([largest_values(A[i:i + 1], W, w) for i in range(k)])
+    if result.status == 3:           # unbounded: A x grows without end
+        return np.array([np.inf])
+    raise RuntimeError(f"the linear program failed: {result.message}")
 
 
 def slab_bound(a, W, w):
-    """An upper bound of a x over W x <= w, found without a linear program,
-    or inf. Rows come in opposite pairs (a joint's lower and upper limit, a
-    frame between two parallel walls): each pair bounds one direction c x
-    from both sides, a slab. When n such directions are independent, the
-    slabs hold a parallelepiped that contains the feasible set, and the
-    largest a x over it is a sum over its directions. It is exact for a box
-    (exercise 2) and proves most rows harmless in a few microseconds; where
-    it is not enough (nearly parallel directions), restricts solves the LP."""
+    """slab_bounds for the one row a."""
+    return float(slab_bounds(np.atleast_2d(a), W, w)[0])
+
+
+def slab_bounds(A, W, w):
+    """For each row A[i], an upper bound of A[i] x over W x <= w, found
+    without a linear program, or inf. Rows come in opposite pairs (a joint's
+    lower and upper limit, a frame between two parallel walls): each pair
+    bounds one direction c x from both sides, a slab. When n such directions
+    are independent, the slabs hold a parallelepiped that contains the
+    feasible set, and the largest A[i] x over it is a sum over its
+    directions. It is exact for a box (exercise 2) and proves most rows
+    harmless in a few microseconds; where it is not enough (nearly parallel
+    directions), restricting_rows solves the linear programs. The slabs are
+    found once for all the rows of A."""
+    A = np.asarray(A, float)
     Wn, wn = normalized(W, w)
     n = Wn.shape[1]
     opposite = np.abs(Wn @ Wn.T + 1) < 1e-9          # row i = -row j
@@ -123,14 +171,13 @@ def slab_bound(a, W, w):
         if len(directions) == n:
             break
     if len(directions) < n:
-        return np.inf
+        return np.full(len(A), np.inf)
     C = np.array(directions)
     with np.errstate(all="ignore"):
-        c = np.linalg.solve(C.T, np.asarray(a, float))   # a x = c . (C x)
-        bound = np.sum(np.maximum(c * np.array(lower), c * np.array(upper)))
-    if not np.isfinite(bound) or np.abs(c).max() > 1e8:   # too ill-conditioned to trust
-        return np.inf
-    return float(bound)
+        c = np.linalg.solve(C.T, A.T).T               # A[i] x = c[i] . (C x)
+        bounds = np.sum(np.maximum(c * np.array(lower), c * np.array(upper)), axis=1)
+    # Too ill-conditioned to trust: no bound.
+    return np.where(np.isfinite(bounds) & (np.abs(c).max(axis=1) <= 1e8), bounds, np.inf)
 
 
 @dataclass
@@ -171,16 +218,17 @@ def compare(W, w, W_ref, w_ref):
         is one wherever the robot is on the allowed side of every row)."""
     Wn, wn = normalized(W, w)
     Wr, wr = normalized(W_ref, w_ref)
-    matched = match(Wn, wn, Wr, wr)
-    used = {i for i in matched if i is not None}
-    extra = [i for i in range(len(wn)) if i not in used
-             and not any(same_row(Wn[i], wn[i], a, b) for a, b in zip(Wr, wr))]
-    restricting = [i for i in extra if restricts(Wn[i], wn[i], Wr, wr)]
+    equal = equal_rows(Wn, wn, Wr, wr)              # (reference row, answer row)
+    matched = [int(np.argmax(row)) if row.any() else None for row in equal]
+    extra = np.flatnonzero(~equal.any(axis=0)).tolist()
+    restricting = np.array(extra)[restricting_rows(Wn[extra], wn[extra], Wr, wr)].tolist() \
+        if extra else []
     loosening = []
     if not restricting:          # else the feasible sets differ already
         missing = [j for j, i in enumerate(matched) if i is None]
         try:
-            loosening = [j for j in missing if restricts(Wr[j], wr[j], Wn, wn)]
+            loosening = np.array(missing)[restricting_rows(Wr[missing], wr[missing], Wn, wn)] \
+                .tolist() if missing else []
         except ValueError:       # the answer's rows hold no point at all
             loosening = missing
     return Comparison(matched, extra, restricting, loosening)

@@ -178,10 +178,14 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d, d_safe=0.0
 # could reject a right answer. So the check compares the rows with those of
 # the walls at every configuration of the two-wall run, all 401: row by row
 # where they are the walls' rows (cheap), and by their feasible sets where
-# they are not (rows.compare; its slab bound spares most linear programs).
-# A row that restricts qdot anywhere along the run, between any two samples
-# of a coarser check too, fails; for the message, the controller's command
-# with and without it says whether it also changes the motion there.
+# they are not (rows.compare: its slab bound spares most linear programs,
+# and the rest at one configuration are solved as one). A row that restricts
+# qdot at any configuration of the run fails, also one that binds only
+# between the samples of a coarser check; one that binds only between two
+# of these samples passes, as it would any sampled check (the statement says
+# so, and tests/lesson shows one: -qdot_7 <= 100, which binds between
+# samples 29 and 30 only). For the message, the controller's command with
+# and without a restricting row says whether it also changes the motion.
 # Section 8.1's example, whose commands the check compares: the translation
 # controller (gain 10, lambda^2 = 1) towards 7j.
 EXAMPLE_GAIN, EXAMPLE_DAMPING, EXAMPLE_TARGET = 10.0, 1.0, 7 * j_
@@ -287,12 +291,7 @@ def _quick_match(W, w, W_ref, w_ref):
     """(missing, extra): the reference rows that no answer row equals, and
     the answer rows that equal no reference row, both up to a positive
     factor; all rows at once, no linear program."""
-    Wn, wn = rows.normalized(W, w)
-    Wr, wr = rows.normalized(W_ref, w_ref)
-    same_W = np.all(np.abs(Wn[None, :, :] - Wr[:, None, :])
-                    <= 1e-8 + 1e-6 * np.abs(Wr[:, None, :]), axis=2)
-    same_w = np.abs(wn[None, :] - wr[:, None]) <= rows.ROW_TOLERANCE * (1 + np.abs(wr[:, None]))
-    equal = same_W & same_w                         # (reference row, answer row)
+    equal = rows.equal_rows(*rows.normalized(W, w), *rows.normalized(W_ref, w_ref))
     return np.flatnonzero(~equal.any(axis=1)).tolist(), np.flatnonzero(~equal.any(axis=0)).tolist()
 
 
