@@ -97,6 +97,21 @@ def one_row(W_row, w_entry, n, hint=""):
     return W_row.reshape(-1), float(w_entry.reshape(-1)[0])
 
 
+def positive_factor(W_row, W_ref):
+    """The positive factor c with W_row = c W_ref, to the checks' tolerance,
+    or 1 when there is none: a positive factor on a row and its bound is the
+    same constraint, and dividing it out lets a check judge the bound. When
+    W_row is along -W_ref, only the factor's size (the sign is a mistake
+    that the check names). Least squares, so a row off in its last digits
+    (finite differences, float32, typed digits) gives a factor off in its
+    last digits too, and the bound divided by it is judged as the row is,
+    with close()."""
+    norm = W_ref @ W_ref
+    factor = (W_row @ W_ref) / norm if norm > 0 else 0.0
+    return abs(factor) if factor != 0 and close(W_row / abs(factor), np.sign(factor) * W_ref) \
+        else 1.0
+
+
 def shape_of(value):
     """np.shape(value), or None when numpy cannot even look at it."""
     try:

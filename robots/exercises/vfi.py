@@ -7,7 +7,8 @@ import numpy as np
 
 from robots.exercises import rows
 from robots.exercises.feedback import (CORRECT, NOT_YET, BadInput, answered, array, close,
-                                       first_difference, number, one_row, verdict)
+                                       first_difference, number, one_row, positive_factor,
+                                       verdict)
 from robots.exercises.registry import LESSON, exercise
 
 
@@ -186,13 +187,12 @@ def diagnose_shaft_keep_out(W_row, w_entry, robot, q, point, safe_distance, eta_
     n = len(W_ref)
     W_row, w_entry = one_row(W_row, w_entry, n, ": the distance Jacobian is 1 x n")
     # A positive factor on both sides is the same constraint: take it out.
-    norm_ref = W_ref @ W_ref
-    factor = (W_row @ W_ref) / norm_ref if norm_ref > 0 else 0.0
-    factor = abs(factor) if factor != 0 and close(W_row / factor, W_ref) else 1.0
+    # The bound is then judged as the row is (near is close): a row of
+    # central differences, of float32 or typed to 7 digits, and its right
+    # bound pass.
+    factor = positive_factor(W_row, W_ref)
     W_row, w_entry = W_row / factor, w_entry / factor
-
-    def near(a, b):
-        return abs(a - b) <= 1e-9 * max(1.0, abs(b))
+    near = close
 
     problems = []
     if not close(W_row, W_ref):

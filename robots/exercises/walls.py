@@ -9,8 +9,7 @@ from dqrobotics.utils import DQ_Geometry
 from robots.exercises import rows
 from robots.exercises.feedback import (CORRECT, NOT_YET, BadInput, NotAnswered, answered,
                                        array, close, first_difference, number, one_row,
-                                       shape_of,
-                                       verdict)
+                                       positive_factor, shape_of, verdict)
 from robots.exercises.registry import LESSON, exercise
 from robots.seven_dof_planar import SevenDofPlanarRobotDH
 
@@ -32,6 +31,10 @@ def _plane_problem(plane, name):
             "(the normal) and its dual part a real number (d_pi).")
 
 
+#: A point this close to a plane [m] is on it, for exercise 6's check.
+ON_PLANE = 1e-6
+
+
 def _diagnose_plane(plane, name, points_on, allowed_point):
     """Problems of one plane: is it a plane, the right set of points, and
     is `allowed_point` on its positive side."""
@@ -41,11 +44,13 @@ def _diagnose_plane(plane, name, points_on, allowed_point):
     problem = _plane_problem(plane, name)
     if problem:
         return problem
-    on_plane = [abs(DQ_Geometry.point_to_plane_distance(point, plane)) < 1e-9
+    # Within 1e-6 m, the precision of d_pi typed to 7 digits or of float32: the
+    # normal itself must be unit to 1e-12 (DQ Robotics' is_plane, above).
+    on_plane = [abs(DQ_Geometry.point_to_plane_distance(point, plane)) < ON_PLANE
                 for point in points_on]
     if not all(on_plane):
         mirrored = P(plane) - E_ * D(plane)
-        if all(abs(DQ_Geometry.point_to_plane_distance(point, mirrored)) < 1e-9
+        if all(abs(DQ_Geometry.point_to_plane_distance(point, mirrored)) < ON_PLANE
                for point in points_on):
             return (f"{name} has the right normal line but lies on the other side of the "
                     "origin: its dual part has the wrong sign. d_pi = <p, n_pi> for any "
@@ -111,15 +116,14 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d, d_safe=0.0
                        f"with zeros to n = {n} columns, so the row multiplies all of qdot.")
     W_row, w_entry = one_row(W_row, w_entry, n)
 
-    # A positive factor on both sides is the same constraint: take it out
-    # (its size only, when the row is along -W_ref: the sign is a mistake).
-    factor = (W_row @ W_ref) / (W_ref @ W_ref) if W_ref @ W_ref > 0 else 0.0
-    factor = abs(factor) if factor != 0 and close(W_row / factor, W_ref) else 1.0
+    # A positive factor on both sides is the same constraint: take it out.
+    # The bound is then judged as the row is, with close(): a row of central
+    # differences, of float32 or typed to 7 digits, and its right bound pass.
+    factor = positive_factor(W_row, W_ref)
     W_row, w_entry = W_row / factor, w_entry / factor
     problems = []
     if not close(W_row, W_ref):
-        if close(W_row, -W_ref) and abs(w_entry - w_ref) > 1e-9 * max(1.0, abs(w_ref)) \
-                and abs(w_entry + w_ref) > 1e-9 * max(1.0, abs(w_ref)):
+        if close(W_row, -W_ref) and not close(w_entry, w_ref) and not close(w_entry, -w_ref):
             # Both parts belong to a plane with the opposite normal: most likely
             # the other wall of section 8.1, not a sign slip in this row.
             problems.append("W_row and w_entry are the row of a plane whose normal is "
@@ -145,26 +149,26 @@ def diagnose_padded_row(W_row, w_entry, robot, q, frame, wall, eta_d, d_safe=0.0
             index = first_difference(W_row, W_ref)[0]
             problems.append(f"W_row[{index}] is the first wrong entry.")
     other_wall = bool(problems) and problems[0].startswith("W_row and w_entry are")
-    if abs(w_entry - w_ref) > 1e-9 * max(1.0, abs(w_ref)) and not other_wall:
-        if abs(w_entry + w_ref) <= 1e-9 * max(1.0, abs(w_ref)):
+    if not close(w_entry, w_ref) and not other_wall:
+        if close(w_entry, -w_ref):
             problems.append("w_entry has the wrong sign: the frame is on the allowed side, "
                             "so its distance is positive.")
-        elif d_safe != 0 and abs(w_entry - eta_d * d) <= 1e-9 * max(1.0, abs(w_ref)):
+        elif d_safe != 0 and close(w_entry, eta_d * d):
             problems.append("w_entry leaves out the margin: the frame must stay d_safe from "
                             "the wall, so the distance that must not vanish is "
                             "d_tilde = d - d_safe (section 6), and the bound is eta_d d_tilde.")
-        elif d_safe != 0 and abs(w_entry - eta_d * (d + d_safe)) <= 1e-9 * max(1.0, abs(w_ref)):
+        elif d_safe != 0 and close(w_entry, eta_d * (d + d_safe)):
             problems.append("w_entry adds the margin: for a restricted zone d_tilde = d - d_safe "
                             "is what is left before the frame is too close.")
-        elif d_safe != 0 and abs(w_entry - (eta_d * d - d_safe)) <= 1e-9 * max(1.0, abs(w_ref)):
+        elif d_safe != 0 and close(w_entry, (eta_d * d - d_safe)):
             problems.append("w_entry: the gain multiplies the whole of d_tilde = d - d_safe, "
                             "margin included.")
-        elif eta_d != 1 and abs(w_entry - w_ref / eta_d) <= 1e-9 * max(1.0, abs(w_ref)):
+        elif eta_d != 1 and close(w_entry, w_ref / eta_d):
             problems.append("w_entry lacks the gain eta_d.")
         else:
             problems.append("w_entry is wrong: it is eta_d times d_tilde, the frame's "
                             "distance to the wall minus the margin d_safe.")
-    scaled = "" if abs(factor - 1) < 1e-9 else ", times a positive factor (the same constraint)"
+    scaled = "" if abs(factor - 1) < 1e-6 else ", times a positive factor (the same constraint)"
     return verdict(problems, "This is the row that wall_constraint builds for this frame "
                    f"and wall{scaled}.")
 

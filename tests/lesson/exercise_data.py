@@ -206,3 +206,42 @@ SHAFT_ROW_REF, SHAFT_BOUND_REF, SHAFT_D = shaft_line_row()
 def keep_out(W_row, w_entry):
     return ex.diagnose_shaft_keep_out(W_row, w_entry, SHAFT_ROBOT, SPHERE_Q0, NERVE,
                                       NERVE_SAFE, ETA_10)
+
+
+# --- A learner's precision -----------------------------------------------------
+# Right answers as a learner's numerics give them: each entry typed to 7
+# significant digits, computed in float32, or a Jacobian row by central
+# differences (h = 1e-4). The checks must take them as right (issue 36).
+
+def seven_digits(value):
+    """Every entry as if typed with 7 significant digits."""
+    array = np.asarray(value, dtype=float)
+    return np.vectorize(lambda x: float(f"{x:.7g}"))(array) if array.ndim else float(f"{value:.7g}")
+
+
+def in_float32(value):
+    """The value computed in single precision, back as a float64 array."""
+    return np.asarray(value, dtype=np.float32).astype(float)
+
+
+def central_differences(function, q, h=1e-4):
+    """The row of d function / dq at q, by central differences."""
+    return np.array([(function(q + h * e) - function(q - h * e)) / (2 * h) for e in np.eye(len(q))])
+
+
+def frame_distance(q, frame=FRAME, wall=PI_BOTTOM):
+    """A joint frame's signed distance to a wall at q."""
+    return DQ_Geometry.point_to_plane_distance(translation(ROBOT.fkm(q, frame)), wall)
+
+
+def wall_rows_by_differences(q, walls, eta_d=ETA_D):
+    """The rows of wall_rows, each W row by central differences of the
+    frame's distance (a learner's numerical Jacobian), the bounds exact."""
+    rows = [(-central_differences(lambda x: frame_distance(x, frame, wall), q),
+             eta_d * frame_distance(q, frame, wall)) for frame in range(N) for wall in walls]
+    return np.vstack([row for row, _ in rows]), np.array([bound for _, bound in rows])
+
+
+def shaft_squared_distance(q):
+    """The squared distance from the nerve to the shaft's line at q (exercise 10)."""
+    return shaft_line_row(q=q)[2]
