@@ -37,16 +37,45 @@ def _block_names(n, in_order):
             for b in range(4)]
 
 
-def _holds_tighter_form(W, w, W_min, w_min, W_ref, w_ref):
-    """Every one of the 2n tighter rows, and otherwise only rows of the four
-    blocks (each up to a positive factor)."""
+def _tighter_form(W, w, W_min, w_min, W_ref, w_ref):
+    """How the answer stands to the form that takes the tighter bound, joint
+    by joint: (accepted, whole, partial). It is accepted when it holds every
+    one of the 2n tighter rows, and beside them only rows of the four blocks:
+    of each kind (the position rows, the velocity rows), all of them or none
+    of those that are not tighter rows themselves (the kind's two blocks,
+    read as a formula, or none). whole lists those kinds ("position",
+    "velocity"); partial the kinds of which some rows are there and others,
+    loose here, are not: (kind, its missing rows).
+    Rows are compared up to a positive factor; repeats change nothing."""
+    n = W.shape[1]
     Wn, wn = rows.normalized(W, w)
     Wt, wt = rows.normalized(W_min, w_min)
     Wr, wr = rows.normalized(W_ref, w_ref)
-    if None in rows.match(Wn, wn, Wt, wt):
-        return False
-    return all(any(rows.same_row(a, b, a_ref, b_ref) for a_ref, b_ref in
-                   zip(np.vstack([Wt, Wr]), np.concatenate([wt, wr]))) for a, b in zip(Wn, wn))
+    in_tighter = rows.equal_rows(Wn, wn, Wt, wt)        # (tighter row, answer row)
+    in_blocks = rows.equal_rows(Wn, wn, Wr, wr)         # (block row, answer row)
+    known = in_tighter.any(axis=0) | in_blocks.any(axis=0)   # a tighter or a block row
+    if not in_tighter.any(axis=1).all() or not known.all():
+        return False, [], []
+    # A block row that is also a tighter row is there in every such answer;
+    # what tells a whole block from a partial one is its looser rows.
+    looser = ~rows.equal_rows(Wr, wr, Wt, wt).any(axis=0)
+    present = in_blocks.any(axis=1)
+    whole, partial = [], []
+    for kind, blocks in (("position", (0, 1)), ("velocity", (2, 3))):
+        rows_of = np.arange(blocks[0] * n, (blocks[1] + 1) * n)
+        loose = rows_of[looser[rows_of]]
+        there = loose[present[loose]]
+        if loose.size and there.size == loose.size:
+            whole.append(kind)
+        elif there.size:
+            partial.append((kind, [int(r) for r in loose if not present[r]]))
+    return not partial, whole, partial
+
+
+def _limit_name(row, n):
+    """Row `row` of the statement's four blocks, in words."""
+    kind, side = BLOCKS[row // n].split(", ")
+    return f"the {side} {kind} limit of joint {row % n + 1}"
 
 
 @exercise(LESSON, 2)
@@ -54,9 +83,13 @@ def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max, margin=0.0
     """W qdot <= w keeping q_minus + margin <= q <= q_plus - margin (through
     the gain eta_jl) and |qdot_i| <= qdot_max_i. The statement asks for the
     four blocks of n rows (position lower, position upper, velocity lower,
-    velocity upper); the check accepts any rows with exactly their feasible
-    set: any order, a positive factor on a row, rows that the others imply
-    (the 2n rows that keep the tighter bound of each joint, say)."""
+    velocity upper); the check accepts those rows in any order, with a
+    positive factor on a row, repeated, and beside rows that they imply; or
+    the 2n rows that keep the tighter bound of each joint, alone or beside
+    all the position rows or all the velocity rows (also a formula right at
+    every q). Rows of the blocks left
+    out because they are loose at this q are not accepted: at another q
+    they bind."""
     answered(W, w)
     q = array(q, "q")
     n = len(q)
@@ -75,10 +108,24 @@ def diagnose_joint_limits(W, w, q, q_minus, q_plus, eta_jl, qdot_max, margin=0.0
                       "that changes their feasible set: every joint stays within its position "
                       "limits, margin included, and its velocity limits.")
     W_min, w_min = tighter_rows(W_ref, w_ref)
-    if _holds_tighter_form(W, w, W_min, w_min, W_ref, w_ref):
+    accepted, whole, partial = _tighter_form(W, w, W_min, w_min, W_ref, w_ref)
+    if accepted:
+        beside = "" if not whole else ", beside all the " + " and all the ".join(
+            f"{kind} rows" for kind in whole)
         return True, (CORRECT + f" Your rows take the tighter of the two bounds joint by "
-                      f"joint ({2 * n} rows): the same feasible set as the four blocks the "
-                      f"exercise asks for ({4 * n} rows), which need no minimum.")
+                      f"joint ({2 * n} rows){beside}: a formula with the same feasible set "
+                      f"as the four blocks the exercise asks for ({4 * n} rows) at every q, "
+                      "which needs no minimum.")
+    if partial:
+        block, missing = partial[0]
+        names = ", ".join(_limit_name(row, n) for row in missing)
+        return False, (NOT_YET + f" Your rows allow what the four blocks allow at this q, but "
+                       f"rows of the four blocks are missing: {names}. A row that is loose at "
+                       "this q still counts: the rows are formulas, rebuilt at every q, and "
+                       "at another q a missing row is the tighter bound. Give every row of "
+                       f"the four blocks ({4 * n} rows), or the {2 * n} rows of the tighter "
+                       "bounds, alone or beside all the position rows or all the velocity "
+                       "rows.")
     if not comparison.missing:          # every row, and more
         return False, (NOT_YET + " Your W and w hold every row of the four blocks, but "
                        f"row {comparison.restricting[0]} forbids velocities that the joint "
@@ -184,9 +231,6 @@ def diagnose_discrete_gain(eta_max, next_gap, tau, eta_jl, gap):
     next_gap = number(next_gap, "next_gap")
     eta_ref = 1 / tau
     gap_ref = (1 - tau * eta_jl) * gap
-
-    def close(a, b):
-        return abs(a - b) <= 1e-9 * max(1.0, abs(b))
 
     problems = []
     if not close(eta_max, eta_ref):

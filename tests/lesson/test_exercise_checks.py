@@ -18,6 +18,8 @@ from exercise_data import (D_SAFE_7, PI_TOP, ETA_10, NERVE_SAFE, SHAFT_BOUND_REF
                            W_VFI_REF, WALL_A, WALL_B, WALLS, X_TILDE, ZERO, approach,
                            frame_distances, frame_row, gain, jl, padded, predictions, qp,
                            third_wall, three_walls, two_wall_run, vfi, wall_rows)
+from exercise_data import (SPHERE_Q0, WALL_Q0, central_differences, frame_distance, in_float32,
+                           seven_digits, shaft_squared_distance, wall_rows_by_differences)
 from verdicts import accepts, rejects
 
 from robots import exercises as ex
@@ -128,12 +130,48 @@ def test_joint_limits_accept_a_repeated_row_but_not_a_dropped_one():
     # the statement accepts, issue 24); row 1 is the tighter one, and
     # dropping it lets joint 2 run faster towards its limit.
     assert LOWER[0] > JL["qdot_max"][0] and LOWER[1] < JL["qdot_max"][1]
-    accepts(jl(W_JL[1:], W_JL_REF[1:]))
     rejects(jl(np.delete(W_JL, 1, 0), np.delete(W_JL_REF, 1)), "W has 27 rows", W_JL_REF)
-    # Issue 24: both supersets of the tighter rows made of the blocks' rows pass.
+    # Issue 24: the tighter rows pass beside all the position rows or all the
+    # velocity rows (each a formula right at every q).
     accepts(jl(np.vstack([W_JL, W_JL_MIN]), np.concatenate([W_JL_REF, W_JL_MIN_REF])))
     accepts(jl(np.vstack([W_JL_MIN, W_JL[2 * N:]]), np.concatenate([W_JL_MIN_REF, W_JL_REF[2 * N:]])))
+    accepts(jl(np.vstack([W_JL_MIN, W_JL[:2 * N]]), np.concatenate([W_JL_MIN_REF, W_JL_REF[:2 * N]])))
     accepts(jl(np.vstack([W_JL_MIN, W_JL_MIN[0]]), np.append(W_JL_MIN_REF, W_JL_MIN_REF[0])))
+
+
+LOOSE = [i for i in range(4 * N) if W_JL_REF[i] > W_JL_MIN_REF[(i // N) % 2 * N + i % N]]
+
+
+def test_the_statements_loose_rows_exist_at_ex2_q():
+    # The statement's "a row that happens to be loose at ex2_q": there are
+    # such rows in both kinds, so leaving them out is a mistake to judge.
+    assert {row // (2 * N) for row in LOOSE} == {0, 1}, LOOSE
+
+
+@pytest.mark.parametrize("dropped", [[LOOSE[0]], [LOOSE[-1]], LOOSE[:3],
+                                     [r for r in LOOSE if r < N]])
+def test_joint_limits_reject_rows_left_out_because_they_are_loose(dropped):
+    # Issue 36, item 4: "a row that happens to be loose at ex2_q still
+    # counts", yet 28 rows less one loose row were accepted, told "(14 rows)".
+    # Left out alone, a few at once, or every loose row of one block: the
+    # feasible set at ex2_q is the same, and the check says which are missing.
+    message = rejects(jl(np.delete(W_JL, dropped, 0), np.delete(W_JL_REF, dropped)),
+                      "A row that is loose at this q still counts", W_JL_REF)
+    for row in dropped:
+        kind, side = ("position", "velocity")[row // (2 * N)], ("lower", "upper")[(row // N) % 2]
+        assert f"the {side} {kind} limit of joint {row % N + 1}" in message, message
+    assert "(14 rows)" not in message
+
+
+def test_joint_limits_name_what_they_accept_in_their_own_counts():
+    # The message counts the answer's rows as it has them.
+    correct, message = jl(W_JL_MIN, W_JL_MIN_REF)
+    assert correct and "(14 rows)" in message and "beside" not in message, message
+    correct, message = jl(np.vstack([W_JL_MIN, W_JL[2 * N:]]),
+                          np.concatenate([W_JL_MIN_REF, W_JL_REF[2 * N:]]))
+    assert correct and "beside all the velocity rows" in message, message
+    correct, message = jl(W_JL, W_JL_REF)
+    assert correct and "four blocks (28 rows)" in message, message
 
 
 def test_joint_limits_name_the_wrong_bound_whatever_the_order():
@@ -544,6 +582,37 @@ def test_third_wall_cannot_be_changed_by_the_learners_function():
     accepts(third_wall(LEFT_WALL, meddling))
 
 
+def test_third_wall_cannot_see_a_row_that_binds_only_between_two_samples():
+    # Issue 36, item 5: the statement said that checking all 401
+    # configurations finds "a row that acts only between two samples". The
+    # cap -qdot_7 <= 100 rad/s is not a wall's row: between samples 29 and 30
+    # the three walls allow -qdot_7 up to several hundred rad/s, so the cap
+    # restricts qdot there; at every sample they allow less than 100, so no
+    # sampled check can see it. The check passes it, and the statement now
+    # says that it must.
+    import nbformat
+    from conftest import LESSON
+    from robots.exercises import rows
+
+    cap = -I7[6]
+    run = two_wall_run()
+
+    def most_allowed(q):
+        return rows.largest_values(cap[None, :], *wall_rows(q, WALLS + (LEFT_WALL,)))[0]
+    assert max(most_allowed(q) for q in run) < 100
+    between = [most_allowed((1 - s) * run[29] + s * run[30]) for s in np.linspace(0, 1, 11)]
+    assert max(between) > 100 and np.argmax(between) not in (0, 10)
+
+    def capped(robot, q):
+        W, w = three_walls(robot, q)
+        return np.vstack([W, cap]), np.append(w, 100.0)
+    accepts(third_wall(LEFT_WALL, capped))
+    statement = {cell.get("id"): cell.source for cell in nbformat.read(LESSON, 4).cells}["ex9-statement"]
+    statement = " ".join(statement.split())
+    assert "only between two samples is not" in statement, statement
+    assert "is found too" not in statement
+
+
 def test_third_wall_rejects_a_flipped_normal():
     flipped = -i_ + 0.5 * E_
     rejects(third_wall(flipped, three_walls), "on the wrong side of your wall")
@@ -604,3 +673,175 @@ def test_shaft_keep_out_accepts_the_reference_and_positive_factors():
 ])
 def test_shaft_keep_out_diagnoses(W_row, w_entry, expected):
     rejects(keep_out(W_row, w_entry), expected, SHAFT_ROW_REF, SHAFT_BOUND_REF)
+
+
+# --- Right answers at a learner's precision ---------------------------------
+# Issue 36, item 3: exercises 7 and 10 compared the row at 1e-6 but the bound
+# at 1e-9, after dividing out a factor estimated from the row, so a row of
+# central differences (h = 1e-4), a float32 row or one typed to 7 digits
+# made a right bound "wrong". Every check is run here on the right answer as
+# a learner's numerics give it: each must pass. (Exercise 5 takes letters:
+# no precision to lose.)
+
+def _fd_row_7():
+    return -central_differences(frame_distance, WALL_Q0)
+
+
+def _fd_row_10():
+    return -central_differences(shaft_squared_distance, SPHERE_Q0)
+
+
+def _jr():
+    return seven_digits(J)
+
+
+def _third_wall_by_differences(robot, q):
+    return wall_rows_by_differences(q, WALLS + (LEFT_WALL,))
+
+
+def _third_wall_in_float32(robot, q):
+    W, w = three_walls(robot, q)
+    return in_float32(W), in_float32(w)
+
+
+def _third_wall_in_seven_digits(robot, q):
+    W, w = three_walls(robot, q)
+    return seven_digits(W), seven_digits(w)
+
+
+LEARNER_ANSWERS = {
+    "ex1, 7 digits": lambda: qp(seven_digits(H_REF), seven_digits(F_REF)),
+    "ex1, float32": lambda: qp(in_float32(H_REF), in_float32(F_REF)),
+    "ex1, from J and x_tilde typed to 7 digits": lambda: qp(
+        _jr().T @ _jr() + LAM**2 * np.eye(N), ETA * _jr().T @ seven_digits(X_TILDE)),
+    "ex2, 7 digits": lambda: jl(W_JL, seven_digits(W_JL_REF)),
+    "ex2, float32": lambda: jl(W_JL, in_float32(W_JL_REF)),
+    "ex2, the tighter rows in float32": lambda: jl(W_JL_MIN, in_float32(W_JL_MIN_REF)),
+    "ex3, 7 digits": lambda: gain(seven_digits(ETA_MAX_REF), seven_digits(GAP_REF)),
+    "ex3, float32": lambda: gain(np.float32(ETA_MAX_REF), np.float32(GAP_REF)),
+    "ex4, 7 digits": lambda: vfi(W_VFI, seven_digits(W_VFI_REF)),
+    "ex4, float32": lambda: vfi(in_float32(W_VFI), in_float32(W_VFI_REF)),
+    "ex6, d_pi typed to 7 digits": lambda: ex.diagnose_plane_normals(
+        WALL_A, NORMAL_B - 2.828427 * E_),
+    "ex6, d_pi in float32": lambda: ex.diagnose_plane_normals(
+        WALL_A, NORMAL_B - float(np.float32(2 * np.sqrt(2))) * E_),
+    "ex7, central differences": lambda: padded(_fd_row_7(), BOUND_REF),
+    "ex7, central differences, a factor 3": lambda: padded(3 * _fd_row_7(), 3 * BOUND_REF),
+    "ex7, float32": lambda: padded(in_float32(ROW_REF), in_float32(BOUND_REF)),
+    "ex7, 7 digits": lambda: padded(seven_digits(ROW_REF), seven_digits(BOUND_REF)),
+    "ex8, 7 digits": lambda: approach(seven_digits(ETA_8)),
+    "ex8, float32": lambda: approach(np.float32(ETA_8_DISCRETE)),
+    "ex9, rows by central differences": lambda: third_wall(LEFT_WALL, _third_wall_by_differences),
+    "ex9, float32": lambda: third_wall(LEFT_WALL, _third_wall_in_float32),
+    "ex9, 7 digits": lambda: third_wall(LEFT_WALL, _third_wall_in_seven_digits),
+    "ex10, central differences": lambda: keep_out(_fd_row_10(), SHAFT_BOUND_REF),
+    "ex10, central differences, a factor 0.5": lambda: keep_out(0.5 * _fd_row_10(),
+                                                                 0.5 * SHAFT_BOUND_REF),
+    "ex10, float32": lambda: keep_out(in_float32(SHAFT_ROW_REF), in_float32(SHAFT_BOUND_REF)),
+    "ex10, 7 digits": lambda: keep_out(seven_digits(SHAFT_ROW_REF), seven_digits(SHAFT_BOUND_REF)),
+}
+
+
+def test_every_check_has_right_answers_at_a_learners_precision():
+    numbers = {int(name.split(",")[0][2:]) for name in LEARNER_ANSWERS}
+    assert numbers == {e.number for e in ex.exercises(ex.LESSON)} - {5}
+
+
+def test_the_learners_numerics_are_not_exact():
+    # Each form is off the reference in its last digits, or it tests nothing.
+    for form, reference in ((_fd_row_7(), ROW_REF), (_fd_row_10(), SHAFT_ROW_REF),
+                            (in_float32(ROW_REF), ROW_REF),
+                            (seven_digits(SHAFT_ROW_REF), SHAFT_ROW_REF)):
+        error = np.abs(np.ravel(form) - np.ravel(reference)).max()
+        assert 1e-10 < error < 1e-6, error
+
+
+@pytest.mark.parametrize("name", sorted(LEARNER_ANSWERS))
+def test_a_right_answer_at_a_learners_precision_passes(name):
+    accepts(LEARNER_ANSWERS[name]())
+
+
+# Mistakes made with a learner's numerics still get the message meant for them.
+@pytest.mark.parametrize("diagnosis, expected", [
+    (lambda: padded(_fd_row_7(), BOUND_REF + ETA_7 * D_SAFE_7), "w_entry leaves out the margin"),
+    (lambda: padded(-_fd_row_7(), BOUND_REF), "W_row has the wrong sign"),
+    (lambda: padded(in_float32(ROW_REF), in_float32(BOUND_REF / ETA_7)), "lacks the gain eta_d"),
+    (lambda: padded(seven_digits(ROW_REF), -seven_digits(BOUND_REF)), "w_entry has the wrong sign"),
+    (lambda: keep_out(_fd_row_10(), ETA_10 * (SHAFT_D - NERVE_SAFE)), "you used d_safe where D_safe"),
+    (lambda: keep_out(-_fd_row_10(), -SHAFT_BOUND_REF), "the sign of a safe zone"),
+    (lambda: keep_out(in_float32(SHAFT_ROW_REF), ETA_10 * (np.sqrt(SHAFT_D) - NERVE_SAFE)),
+     "uses the distance itself"),
+    (lambda: jl(np.delete(W_JL, 0, 0), seven_digits(np.delete(W_JL_REF, 0))),
+     "A row that is loose at this q still counts"),
+    (lambda: qp(seven_digits(J.T @ J + LAM * np.eye(N)), seven_digits(F_REF)),
+     "You passed lambda where lambda^2 is meant"),
+    (lambda: ex.diagnose_plane_normals(WALL_A, -NORMAL_B + 2.828427 * E_),
+     "wall_b is the right set of points, but its normal"),
+    (lambda: third_wall(LEFT_WALL, lambda robot, q: wall_rows_by_differences(q, WALLS)),
+     "no row of your W is the row of joint frame 6 and your wall"),
+])
+def test_a_mistake_at_a_learners_precision_is_named(diagnosis, expected):
+    rejects(diagnosis(), expected, ROW_REF, BOUND_REF, SHAFT_ROW_REF, SHAFT_BOUND_REF)
+
+
+
+# --- Other sizes --------------------------------------------------------------
+# Exercises 1, 2 and 4 take their sizes from the data (the task's m, the
+# robot's n): each check is run at sizes other than the lesson's, where its
+# counts ("28 rows", "(14 rows)") must follow the data.
+
+@pytest.mark.parametrize("m, n", [(2, 3), (6, 4), (3, 9)])
+def test_qp_objective_at_other_sizes(m, n):
+    rng = np.random.default_rng(m * n)
+    J_other, error = rng.normal(size=(m, n)), rng.normal(size=m)
+    eta, lam = 3.0, 0.4
+    H, f = J_other.T @ J_other + lam**2 * np.eye(n), eta * J_other.T @ error
+    accepts(ex.diagnose_qp_objective(H, f, J_other, error, eta, lam))
+    rejects(ex.diagnose_qp_objective(J_other.T @ J_other + lam * np.eye(n), f, J_other, error,
+                                     eta, lam), "You passed lambda where lambda^2 is meant", H, f)
+    rejects(ex.diagnose_qp_objective(H, -f, J_other, error, eta, lam), "f has the wrong sign", H, f)
+    rejects(ex.diagnose_qp_objective(H, np.append(f, 0.0), J_other, error, eta, lam), f"({n},)")
+
+
+def joint_limit_data(n):
+    """Exercise 2's data for an arm of n joints, with loose rows of both kinds."""
+    rng = np.random.default_rng(n)
+    q = rng.uniform(-0.2, 0.2, n)
+    data = dict(q=q, q_minus=q - rng.uniform(0.3, 1.5, n), q_plus=q + rng.uniform(0.3, 1.5, n),
+                eta_jl=2.0, qdot_max=rng.uniform(0.5, 2.5, n), margin=0.05)
+    W, w = ex.limits.joint_limit_rows(q, data["q_minus"] + 0.05, data["q_plus"] - 0.05, 2.0,
+                                      data["qdot_max"])
+    return data, W, w
+
+
+@pytest.mark.parametrize("n", [2, 3, 10])
+def test_joint_limits_at_other_sizes(n):
+    data, W, w = joint_limit_data(n)
+    W_min, w_min = ex.limits.tighter_rows(W, w)
+    correct, message = ex.diagnose_joint_limits(W, w, **data)
+    assert correct and f"four blocks ({4 * n} rows)" in message, message
+    correct, message = ex.diagnose_joint_limits(W_min, w_min, **data)
+    assert correct and f"joint by joint ({2 * n} rows)" in message, message
+    # A loose row left out beside another loose row of its kind (position or
+    # velocity) that stays: what pruning at this q looks like.
+    loose = [i for i in range(4 * n) if w[i] > w_min[(i // n) % 2 * n + i % n]]
+    kinds = [[i for i in loose if i // (2 * n) == kind] for kind in (0, 1)]
+    dropped = next(rows for rows in kinds if len(rows) > 1)[0]
+    rejects(ex.diagnose_joint_limits(np.delete(W, dropped, 0), np.delete(w, dropped), **data),
+            "A row that is loose at this q still counts", w)
+    rejects(ex.diagnose_joint_limits(W[:2 * n], w[:2 * n], **data),
+            f"W has {2 * n} rows: the joint-position part, right", w)
+
+
+@pytest.mark.parametrize("n", [3, 12])
+def test_vfi_rows_at_other_sizes(n):
+    rng = np.random.default_rng(n)
+    J_o, J_a = rng.normal(size=(1, n)), rng.normal(size=(1, n))
+    data = dict(D_obstacle=2.0, J_obstacle=J_o, d_obstacle=0.5, D_anchor=1.0, J_anchor=J_a,
+                d_anchor=1.5, eta_d=2.0)
+    W, w = np.vstack([-J_o, J_a]), np.array([2.0 * (2.0 - 0.25), 2.0 * (2.25 - 1.0)])
+    accepts(ex.diagnose_vfi_rows(W, w, **data))
+    accepts(ex.diagnose_vfi_rows(W[::-1], w[::-1], **data))
+    rejects(ex.diagnose_vfi_rows(np.vstack([-J_o, -J_a]), w, **data),
+            "Row 1 of W has the wrong sign: a keep-in zone", W, w)
+    rejects(ex.diagnose_vfi_rows(W.T, w, **data), f"2 x {n}")

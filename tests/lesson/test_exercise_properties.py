@@ -134,14 +134,12 @@ def test_joint_limits_accept_every_form(data, tighter):
     passes(jl(*data.draw(same_constraint(W, w))))
 
 
-# The rows that are the tighter bound of their joint and side. Dropping one of
-# the others leaves every tighter row beside rows of the blocks, a form the
-# statement accepts (issue 24); dropping one of these lets a joint move faster.
-TIGHT = [i for i in range(4 * N) if W_JL_REF[i] == W_JL_MIN_REF[(i // N) % 2 * N + i % N]]
+# Any row dropped fails: a tighter one lets a joint move faster, and a loose
+# one is loose at ex2_q only ("a row that happens to be loose at ex2_q still
+# counts", issue 36); so does a row flipped, a loose one included.
 JL_MUTATIONS = {
     **row_mutations(W_JL, W_JL_REF),
-    "a dropped row": lambda e: (np.delete(W_JL, TIGHT[e["row"] % len(TIGHT)], 0),
-                                np.delete(W_JL_REF, TIGHT[e["row"] % len(TIGHT)])),
+    "a dropped row": lambda e: (np.delete(W_JL, e["row"], 0), np.delete(W_JL_REF, e["row"])),
     "a transpose": lambda e: (W_JL.T, W_JL_REF),
     "position rows without eta_jl": lambda e: (W_JL, np.concatenate(
         [W_JL_REF[:2 * N] / ETA_JL_2, W_JL_REF[2 * N:]])),
@@ -162,11 +160,6 @@ ETA_JL_2 = JL["eta_jl"]
 @given(name=st.sampled_from(sorted(JL_MUTATIONS)), row=st.integers(0, 4 * N - 1),
        joint=st.integers(0, N - 1), delta=perturbation(), data=st.data())
 def test_joint_limits_reject_every_mutation(name, row, joint, delta, data):
-    if name == "a W row's sign":
-        # A loose velocity row flipped is its joint's other velocity row
-        # (|qdot_i| <= qdot_max_i is symmetric): the loose row dropped, which
-        # is accepted (see TIGHT). Flip a row that matters.
-        row = TIGHT[row % len(TIGHT)]
     W, w = JL_MUTATIONS[name]({"row": row, "joint": joint, "delta": delta})
     if W.shape[1] == N and len(w) == len(W):       # and in any order, scaled
         W, w = data.draw(same_constraint(np.asarray(W), np.asarray(w), repeat=False))
