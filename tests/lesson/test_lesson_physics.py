@@ -17,6 +17,9 @@ Section 4 (the damped pseudo-inverse)
   "set_damping receives lambda^2" (checked at lambda = 0.5, where the two differ)
       test_set_damping_takes_lambda_squared,
       test_lesson_checks_set_damping_where_lambda_differs_from_its_square
+  the helper translation_controller(robot, gain, damping) hands set_damping
+  lambda^2 as it is, as the next chapter's helper does
+      test_the_helper_passes_lambda_squared_as_the_chapters_does
 Section 5 (joint limits)
   "every joint stays within its limits", joints 1-5 run up to q+
       test_joint_limits_are_never_crossed
@@ -60,8 +63,12 @@ Section 8.1 (two walls)
       test_without_the_walls_the_robot_goes_through_the_top_wall
   a flipped normal: the QP stays feasible; its rows demand that the
   (negative) distances grow towards zero and forbid nothing beyond the
-  wall; the target beyond it pulls the arm through
+  wall; the target beyond it pulls the arm through; the four runs agree up
+  to the jump at 0.87 s, one step of more than a turn, and differ after it
       test_a_flipped_normal_lets_the_target_pull_the_robot_through_the_wall
+  (where each run ends is set by round-off: tests/notebooks/test_lesson_claims.py
+  checks that those numbers move when the start moves by 1e-9 rad, and that
+  the prose says so)
   exercise 9's solution: a wall at x = -0.5 changes the motion, and the arm
   still curls up under the top wall without crossing any wall
       test_the_third_wall_of_exercise_9_changes_the_motion
@@ -202,6 +209,34 @@ def test_set_damping_takes_lambda_squared():
     as_lambda = closed_form(Jt, error, 10.0, damping_factor)
     np.testing.assert_allclose(u, as_lambda_squared, atol=SOLVER_TOLERANCE)
     assert np.abs(u - as_lambda).max() > 1e-2, "the check must tell lambda from lambda^2"
+
+
+def test_the_helper_passes_lambda_squared_as_the_chapters_does(lesson):
+    # Issue 36, item 8: the lesson's translation_controller squared its
+    # damping argument, the chapter's passes it to set_damping as it is, as
+    # DQ Robotics and the homework's DEFAULTS.damping do: a student copying
+    # one into the other got lambda^2 = 1e-4 for 0.01. Now both take
+    # lambda^2, with the same signature and the same docstring.
+    import ast
+
+    import nbformat
+    from conftest import GOING_FURTHER
+
+    def helper(path):
+        for cell in nbformat.read(path, as_version=4).cells:
+            if cell.cell_type == "code" and "def translation_controller(" in cell.source:
+                tree = ast.parse(cell.source)
+                return next(node for node in tree.body if isinstance(node, ast.FunctionDef)
+                            and node.name == "translation_controller")
+        raise AssertionError(f"{path.name} defines no translation_controller")
+    ours, theirs = helper(LESSON), helper(GOING_FURTHER)
+    assert ast.dump(ours.args) == ast.dump(theirs.args)
+    assert ast.get_docstring(ours).startswith(ast.get_docstring(theirs).rstrip("."))
+    robot = SevenDofPlanarRobotDH.kinematics()
+    for damping in (0.25, 0.01, 1e-4):
+        assert lesson["translation_controller"](robot, 10.0, damping).get_damping() == damping
+    assert lesson["translation_controller"](robot).get_damping() == 1.0
+    assert lesson["half_damping_controller"].get_damping() == lesson["half_damping"] ** 2
 
 
 def test_lesson_checks_set_damping_where_lambda_differs_from_its_square(lesson):
@@ -459,11 +494,24 @@ def test_a_flipped_normal_lets_the_target_pull_the_robot_through_the_wall(lesson
     # towards zero: bounds below zero, and qdot = 0 breaks them.
     W0, w0 = lesson["wall_constraint"](robot, q[0], (flipped, lesson["pi_bottom"]), 1.0)
     assert np.all(w0[::2] < 0)
-    y_end = frame_y(robot, q[-1])
-    # Frames 3-7 end beyond y = 2; frames 1 and 2 (1 m and 2 m from the base) cannot.
-    assert np.all(y_end[2:] > 2) and np.all(y_end[:2] < 2)
-    assert y_end[-1] == pytest.approx(6.45, abs=0.01)
-    assert q[-1, 0] / (2 * pi) > 3.5, "joint 1 whirls round"
+    # The target beyond the wall pulls the tip through it at t = 0.03 s, in
+    # each of the four runs (q(0) and three starts 1e-9 rad away), which agree
+    # to the printed digits until the step at 0.87 s turns a joint by more
+    # than a whole turn; after it they part.
+    runs = [run for run, _ in lesson["flipped_runs"]]
+    np.testing.assert_array_equal(runs[0], q)
+    for run in runs:
+        tip_y = np.array([position(robot.fkm(q_k))[1] for q_k in run])
+        assert np.argmax(tip_y > 2) == 3, "the tip crosses y = 2 at t = 0.03 s"
+        np.testing.assert_allclose(run[:88], runs[0][:88], atol=1e-4)
+        speeds = np.abs(np.diff(run, axis=0)).max(axis=1) / TAU
+        assert np.argmax(speeds > 100) == 87 and np.abs(run[88] - run[87]).max() > 2 * pi
+        assert speeds[:87].max() < 100
+        assert tip_y[87] > 6.9 and tip_y[88] < 2, "thrown back below the wall"
+    ends = [frame_y(robot, run[-1])[-1] for run in runs]
+    assert np.ptp(ends) > 0.01, f"the four runs end together: {ends}"
+    # Frames 1 and 2 (1 m and 2 m from the base) cannot reach y = 2.
+    assert all(frame_y(robot, q_k)[:2].max() < 2 for run in runs for q_k in run)
 
 
 # Section 8.2 ----------------------------------------------------------------
@@ -597,10 +645,12 @@ def test_limit_sweep_above_one_overshoots_the_limits(lesson):
 
 
 def test_damping_sweep_trades_the_first_steps_for_the_last_centimetres(lesson):
-    """s4-08: the smaller lambda^2, the nearer the tip ends
+    """s4-08: the smaller lambda^2, the nearer the tip is at 4 s
     (0.0001 m at 0.001, 0.0236 m at 1, 0.1208 m at 10) and the faster the
-    joints turn (266.9 rad/s in the first steps at 0.001, 11.4 at 1, 3.3 at
-    10); at 0.001 joint 1 ends at -4.710 rad, the long way round."""
+    joints turn (267 rad/s in the first steps at 0.001, 11.4 at 1, 3.3 at
+    10); at 0.001 joint 1 ends at -4.710 rad, the long way round; no run
+    has stopped at 4 s (tests/notebooks/test_lesson_claims.py runs them
+    three times as long)."""
     robot = SevenDofPlanarRobotDH.kinematics()
     values = (0.001, 0.01, 0.1, 0.3, 1.0, 3.0, 10.0)
     runs = sweep_runs(lesson, "damping_sweep_q", values)
@@ -617,10 +667,13 @@ def test_damping_sweep_trades_the_first_steps_for_the_last_centimetres(lesson):
         finals.append(target_distance(robot, q[-1]))
         speeds.append(np.abs(commands(q)).max())
     assert np.all(np.diff(finals) > 0) and np.all(np.diff(speeds) < 0)
-    for value, final, speed in ((0.001, 0.0001, 266.9), (1.0, 0.0236, 11.4), (10.0, 0.1208, 3.3)):
+    for value, final, speed in ((0.001, 0.0001, 267), (1.0, 0.0236, 11.4), (10.0, 0.1208, 3.3)):
         k = values.index(value)
         assert finals[k] == pytest.approx(final, abs=1e-4)
-        assert speeds[k] == pytest.approx(speed, abs=0.05)
+        assert speeds[k] == pytest.approx(speed, abs=0.5 if speed > 100 else 0.05)
+    for value in values:
+        distance = lesson["damping_sweep_distance"][value]
+        assert distance[-2] > distance[-1], f"lambda^2 = {value} has stopped at 4 s"
     first_steps = np.abs(commands(runs[0.001])).max(axis=1)
     assert first_steps.argmax() <= 2, "the violent part is the start, at the singular stretch"
     assert runs[0.001][-1, 0] == pytest.approx(-4.710, abs=5e-4)

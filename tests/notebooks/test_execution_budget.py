@@ -23,7 +23,12 @@ from notebook_cells import run_cells
 #: The counts of the run measured within the budget (2026-12-20:
 #: the lesson 10404 QP solves and 5 figures, the chapter 5243 and 4), plus 15 %.
 CEILINGS = {
-    LESSON: {"qp_solves": 12_000, "figures": 6},
+    # Issue 36 added the flipped normal's three perturbed starts and the
+    # lambda^2 = 10 run on to 12 s: 12404 solves. The kernel CPU time of a
+    # fresh run (the bench's measure, three runs each, 2026-12-23, load
+    # average about 5): main 2.00 to 2.03 s, this 2.09 to 2.27 s, within
+    # the 5 s budget; so the ceiling is the new count plus 15 %.
+    LESSON: {"qp_solves": 14_300, "figures": 6},
     # Issue 23's chapter (the layered pattern beside a wall that keeps moving,
     # the rho and L1 runs, settled 10 s runs, the look-ahead at tau = 0.08 s):
     # 7303 solves. `make bench` on 2026-12-20, quiet, one run after the other:
