@@ -7,11 +7,12 @@ numbers stay in step with the table of contents).
    tip to a bar (a workspace segment), as a function of q.
 12. The residual of a moving ball for a link: the rate of change of the
    squared distance while q stays still and the ball moves.
-13. A QP with one slack shared by all soft rows.
-14. The excursion of a sampled loop beyond a keep-in sphere, and the longest
+13. A QP with one slack shared by all soft rows, for QPs of any size.
+14. A judgement: which rows of a scene get a slack. The check runs the
+   learner's choice in the scene, with a cheap and a dear slack, and judges
+   the motions; its message names the kind of row that was wrongly placed.
+15. The excursion of a sampled loop beyond a keep-in sphere, and the longest
    sampling time that keeps it small.
-15. A judgement: which rows of a scene get a slack. The check runs the
-   learner's choice in the scene and judges the motion, not the wording.
 
 Checks 11 to 13 take the learner's function and call it on data of their own
 (random configurations, random QPs), so an answer that is right only at one
@@ -23,8 +24,7 @@ from dqrobotics.robot_control import ControlObjective, DQ_ClassicQPController
 from dqrobotics.robot_modeling import DQ_Kinematics
 from dqrobotics.solvers import DQ_QuadprogSolver
 
-from robots.exercises.feedback import (BadInput, NotAnswered, answered, array, close,
-                                       first_difference, number, verdict)
+from robots.exercises.feedback import BadInput, NotAnswered, answered, array, number, verdict
 from robots.exercises import rows
 from robots.exercises.registry import Chapter, exercise
 from robots.seven_dof_planar import SevenDofPlanarRobotDH
@@ -165,11 +165,36 @@ UNSQUARED = ("Your answer is the derivative of the distance |t - c|, not of D, i
              "derivative of t - c (lesson, section 7).")
 
 
+#: An answer of exercises 11 and 12 matches the reference when no entry is off
+#: by more than this, relative to the reference's largest entry (at least 1):
+#: what a learner's own numerics give stays far below it (central differences
+#: with h from 1e-6 to 1e-4, float32 arithmetic, numbers typed to 7 digits:
+#: tests/going_further), and an entry that is wrong is off by far more.
+MATCH = 1e-6
+
+
+def _tolerance(reference):
+    return MATCH * max(1.0, float(np.abs(reference).max(initial=0.0)))
+
+
+def _matches(answer, reference):
+    """answer has reference's shape and is within _tolerance(reference) of it."""
+    answer, reference = np.asarray(answer, dtype=float), np.asarray(reference, dtype=float)
+    return (answer.shape == reference.shape
+            and float(np.abs(answer - reference).max(initial=0.0)) <= _tolerance(reference))
+
+
+def _first_wrong_entry(answer, reference):
+    """Index of the first entry off by more than the tolerance."""
+    return int(np.flatnonzero(np.abs(np.ravel(answer) - np.ravel(reference))
+                              > _tolerance(reference))[0])
+
+
 def _boundary_hint(answers, cases, reference, fraction_of):
     """A hint when every wrong case is an inside case near an end of the
     segment (s0 within 0.1 of 0 or 1): a wrong boundary between the cases."""
     wrong = [fraction_of(case) for answer, (kind, case) in zip(answers, cases)
-             if not close(answer, reference((kind, case)))]
+             if not _matches(answer, reference((kind, case)))]
     if wrong and all(0 < s < 0.1 or 0.9 < s < 1 for s in wrong):
         return (" It is wrong only where the closest point is inside the segment but near "
                 "one of its ends: the foot of the perpendicular is the closest point for "
@@ -179,13 +204,23 @@ def _boundary_hint(answers, cases, reference, fraction_of):
 
 def _all(answers, variant, cases):
     """answers match variant(case) at every case."""
-    return all(close(answer, variant(case)) for answer, case in zip(answers, cases))
+    return all(_matches(answer, variant(case)) for answer, case in zip(answers, cases))
 
 
-def _matching(answers, cases, which):
-    """The kinds of case at which the answers match `which`."""
-    return {kind for answer, (kind, case) in zip(answers, cases)
-            if close(answer, which((kind, case)))}
+def _kinds_hint(answers, cases, reference, where):
+    """Where the answer is right at every case of a kind of closest point and
+    wrong at some case of another kind, a sentence that says so (`where`
+    names each kind); "" when every kind has a wrong case."""
+    right, wrong = set(), set()
+    for answer, (kind, case) in zip(answers, cases):
+        (right if _matches(answer, reference((kind, case))) else wrong).add(kind)
+    right -= wrong
+    if not right:
+        return ""
+    def listed(kinds):
+        return " or ".join(where[kind] for kind in KINDS if kind in kinds)
+    return (f" It is right at every case where the closest point is {listed(right)}, and "
+            f"wrong where it is {listed(wrong)}: look at that case.")
 
 
 def _inner_frame(answers, cases, reference):
@@ -270,18 +305,15 @@ def diagnose_bar_jacobian(jacobian, robot, bar_start, bar_end):
         problem = (UNSQUARED + " For the tip and the bar, J_D = 2 vec4(t - c)^T J_t, which "
                    "is 2 |t - c| times the distance's Jacobian.")
     else:
-        right_kinds = _matching(answers, cases, reference)
         index = next(k for k, (answer, case) in enumerate(zip(answers, cases))
-                     if not close(answer, reference(case)))
+                     if not _matches(answer, reference(case)))
         kind, _ = cases[index]
-        entry = first_difference(answers[index], reference(cases[index]))[0]
-        where = {"inside": "inside the bar", "start": "bar_start", "end": "bar_end"}[kind]
+        entry = _first_wrong_entry(answers[index], reference(cases[index]))
+        where = {"inside": "inside the bar", "start": "bar_start", "end": "bar_end"}
         problem = (f"At check configuration {index + 1} (the tip's closest point is "
-                   f"{where}), entry [0, {entry}], the column of joint {entry + 1}, is the "
+                   f"{where[kind]}), entry [0, {entry}], the column of joint {entry + 1}, is the "
                    "first wrong entry.")
-        if right_kinds:
-            problem += (" Your Jacobian is right where the closest point is "
-                        + " and ".join(sorted(right_kinds)) + ", so look at the other cases.")
+        problem += _kinds_hint(answers, cases, reference, where)
         problem += _boundary_hint(answers, cases, reference,
                                   lambda q: _closest(e1, e2, _tip(robot, q)[0])[2])
         problem += (" Is t the tip, robot.fkm(q), and c the bar's point closest to it at "
@@ -304,9 +336,9 @@ def diagnose_moving_ball_residual(residual, robot, link):
         raise BadInput(f"the link must be a whole number from 1 to {n}; yours is {link!r}.")
     link = int(link)
 
-    def ends(q):
-        a, _ = _frame(robot, q, link - 2)
-        b, _ = _frame(robot, q, link - 1)
+    def ends(q, which=link):
+        a, _ = _frame(robot, q, which - 2)
+        b, _ = _frame(robot, q, which - 1)
         return a, b
 
     def make(rng):
@@ -319,11 +351,13 @@ def diagnose_moving_ball_residual(residual, robot, link):
     cases = _samples(np.random.default_rng(23), make,
                      lambda case: _closest(*ends(case[0]), case[1])[2])
 
-    def with_point(point):
+    def with_point(point, which=link, coordinates=3):
+        """2 <p - c, p_dot> for the point c = point(a, b, p) of link `which`,
+        over the first `coordinates` coordinates."""
         def variant(case):
             _, (q, p, p_dot) = case
-            a, b = ends(q)
-            return 2 * (p - point(a, b, p)) @ p_dot
+            a, b = ends(q, which)
+            return 2 * (p - point(a, b, p))[:coordinates] @ p_dot[:coordinates]
         return variant
 
     reference = with_point(lambda a, b, p: _closest(a, b, p)[0])
@@ -336,12 +370,20 @@ def diagnose_moving_ball_residual(residual, robot, link):
     on_line = with_point(lambda a, b, p: a + _closest(a, b, p)[2] * (b - a))
     link_end = with_point(lambda a, b, p: b)
     link_start = with_point(lambda a, b, p: a)
+    planar = with_point(lambda a, b, p: _closest(a, b, p)[0], coordinates=2)
 
     def as_dq(point):
         return DQ(np.r_[0.0, point])
 
     answers = [_real(_call(residual, "gf12_residual", q.copy(), as_dq(p), as_dq(p_dot)),
                      "gf12_residual") for _, (q, p, p_dot) in cases]
+
+    def other_link():
+        """The other link whose residual the answers are, or None."""
+        return next((other for other in range(1, n + 1) if other != link and _all(
+            answers, with_point(lambda a, b, p: _closest(a, b, p)[0], which=other), cases)),
+            None)
+
     if _all(answers, reference, cases):
         return verdict([], f"Your residual matches at {len(cases)} positions and velocities "
                        "of the ball, with the link's closest point inside it and at either "
@@ -362,17 +404,26 @@ def diagnose_moving_ball_residual(residual, robot, link):
         problem = ("You measured from an end of the link, always the same one. D is the "
                    "distance to the link's point closest to the ball, which moves along "
                    "the link (section 1).")
+    elif _all(answers, planar, cases):
+        problem = ("Right in x and y, but the check's balls are not always in the robot's "
+                   "plane: with the ball above or below it, p - c and p_dot have a z "
+                   "coordinate too. Use all three coordinates (vec4 gives them all).")
+    elif (other := other_link()) is not None:
+        problem = (f"Your residual is the one of link {other}, not of link {link} "
+                   f"(gf12_link): link k runs from the joint frame fkm(q, k - 2) to "
+                   "fkm(q, k - 1), and link 1 from the base (section 1's link_ends).")
     else:
         index = next(k for k, (answer, case) in enumerate(zip(answers, cases))
-                     if not close(answer, reference(case)))
+                     if not _matches(answer, reference(case)))
         kind = cases[index][0]
         where = {"inside": "inside the link", "start": "at its start",
                  "end": "at its end"}[kind]
         problem = (f"Your residual is wrong at check case {index + 1}, where the link's point "
                    f"closest to the ball is {where}. With q still, only p moves: "
                    "differentiate |p - c|^2 with c held where it is (section 1 shows why "
-                   "that is enough), in all three coordinates: the ball is not always in "
-                   "the robot's plane.")
+                   "that is enough).")
+        problem += _kinds_hint(answers, cases, reference, {
+            "inside": "inside the link", "start": "its start", "end": "its end"})
         problem += _boundary_hint(answers, cases, reference,
                                   lambda case: _closest(*ends(case[0]), case[1])[2])
     return verdict([problem], "")
@@ -381,31 +432,59 @@ def diagnose_moving_ball_residual(residual, robot, link):
 # ---------------------------------------------------------------------------
 # Exercise 13: one slack shared by all soft rows (section 3)
 
+#: The test problems of exercise 13 in rotated coordinates y = R^T qdot: for
+#: each, n, the hard rows and the soft rows as (row of y, bound), and whether
+#: the soft rows conflict with a hard row or with the objective (then the
+#: unconstrained minimizer y_free breaks a soft row, so that rho matters).
+#: Their sizes differ, because the exercise asks for any sizes: the first
+#: three are those of the chapter's example, the others have 1, 0 and 3 hard
+#: rows. In each, no row follows from the others, so that a dropped or
+#: changed row shows in _slack_structure even where it is not active.
+SLACK_PROBLEMS = (
+    (3, [([1, 0, 0], 0.0), ([0, 1, 0], 0.5)],
+     [([-1, 0, 0], -1.0), ([0, 0, 1], -0.2), ([0, 1, -1], 2.0)], None),
+    (3, [([1, 0, 0], 0.0), ([0, 1, 0], 0.5)],
+     [([-1, 0, 0], -1.0), ([0, 0, 1], -0.2), ([0, 1, -1], 2.0)], None),
+    (3, [([1, 0, 0], 5.0), ([0, 1, 0], 0.5)],
+     [([-1, 0, 0], -1.0), ([0, 0, 1], -0.2), ([0, 1, -1], 2.0)], [-2.0, 0.0, 0.5]),
+    (5, [([1, 0, 0, 0, 0], 0.0)],
+     [([-1, 0, 0, 0, 0], -1.0), ([0, 1, 0, 0, 0], -0.2), ([0, 0, 1, -1, 0], 2.0),
+      ([0, 1, 0, 0, 1], 1.0)], None),
+    (7, [],
+     [([-1, 0, 0, 0, 0, 0, 0], -1.0), ([0, 1, -1, 0, 0, 0, 0], -0.5)],
+     [-2.0, 0.5, 0.0, 0.3, 0.0, -0.1, 0.0]),
+    (2, [([1, 0], 0.0), ([0, 1], 0.5), ([-1, -1], 3.0)], [([-1, 0], -1.0)], None),
+)
+
+
 def _slack_problems():
-    """Three small QPs whose soft rows cannot all hold: in the first two they
-    conflict with a hard row, in the third with the objective (the
-    unconstrained minimizer breaks a soft row), so that rho matters."""
+    """The test problems of SLACK_PROBLEMS, as (H, f, W_hard, w_hard, W_soft,
+    w_soft, rho): a random H, rotation and f (seeded: every run checks the
+    same problems), and rho between 50 and 200."""
     rng = np.random.default_rng(31)
     problems = []
-    for hard_conflict in (True, True, False):
-        n = 3
+    for n, hard, soft, y_free in SLACK_PROBLEMS:
         M = rng.normal(size=(n, n))
         H = M @ M.T + np.eye(n)
         rotation, _ = np.linalg.qr(rng.normal(size=(n, n)))
-        # In rotated coordinates y = rotation^T x: hard rows y1 <= 0 (or 5) and
-        # y2 <= 0.5; soft rows y1 >= 1, y3 <= -0.2 and y2 - y3 <= 2. No row
-        # follows from the others, so a dropped or changed row shows in
-        # _slack_structure even where it is not active.
-        W_hard = np.array([[1.0, 0, 0], [0, 1.0, 0]]) @ rotation.T
-        w_hard = np.array([0.0 if hard_conflict else 5.0, 0.5])
-        W_soft = np.array([[-1.0, 0, 0], [0, 0, 1.0], [0, 1.0, -1.0]]) @ rotation.T
-        w_soft = np.array([-1.0, -0.2, 2.0])
-        if hard_conflict:
-            f = rng.normal(size=n)
-        else:   # the unconstrained minimizer, y = (-2, 0, 0.5), breaks y1 >= 1
-            f = -H @ (rotation @ np.array([-2.0, 0.0, 0.5]))
+
+        def rows(pairs):
+            W = np.array([row for row, _ in pairs], dtype=float).reshape(len(pairs), n)
+            return W @ rotation.T, np.array([bound for _, bound in pairs], dtype=float)
+
+        W_hard, w_hard = rows(hard)
+        W_soft, w_soft = rows(soft)
+        f = rng.normal(size=n) if y_free is None else -H @ (rotation @ np.array(y_free))
         problems.append((H, f, W_hard, w_hard, W_soft, w_soft, float(rng.uniform(50, 200))))
     return problems
+
+
+def _sizes(data):
+    """The sizes of a test problem, in words."""
+    _, f, _, w_hard, _, w_soft, _ = data
+    def rows(count, kind):
+        return f"{count} {kind} row" + ("" if count == 1 else "s")
+    return f"n = {len(f)}, {rows(len(w_hard), 'hard')} and {rows(len(w_soft), 'soft')}"
 
 
 def _solve(H, f, A, b):
@@ -502,16 +581,28 @@ def diagnose_slack_qp(build):
     W_hard qdot <= w_hard and W_soft qdot - delta <= w_soft. Any equivalent
     QP passes (rows in any order or scaled by a positive number, an extra
     delta >= 0 row, the objective scaled by a positive number). The
-    minimizers are compared on three test problems, then the QPs themselves
-    (_slack_structure), so that a row that is not active there still counts."""
+    minimizers are compared on the test problems of SLACK_PROBLEMS, of several
+    sizes, then the QPs themselves (_slack_structure), so that a row that is
+    not active there still counts."""
     build = _function(build, "gf13_slack_qp",
                       "gf13_slack_qp(H, f, W_hard, w_hard, W_soft, w_soft, rho)")
+    test_problems = _slack_problems()
     problems = []
-    for index, data in enumerate(_slack_problems()):
+    for index, data in enumerate(test_problems):
         H, f, W_hard, w_hard, W_soft, w_soft, rho = data
         n = len(f)
-        result = _call(build, "gf13_slack_qp", *(np.array(d, copy=True) if isinstance(d, np.ndarray)
-                                               else d for d in data))
+        # From the first problem of other sizes on, a message says which sizes,
+        # for an answer written for the first problem's sizes only.
+        other_sizes = "" if _sizes(data) == _sizes(test_problems[0]) else (
+            f" (test problem {index + 1} has {_sizes(data)}: your function must work for any "
+            "sizes, so take them from its inputs, len(f), len(w_hard) and len(w_soft), and "
+            "build the blocks with them)")
+        try:
+            result = _call(build, "gf13_slack_qp",
+                           *(np.array(d, copy=True) if isinstance(d, np.ndarray) else d
+                             for d in data))
+        except BadInput as error:
+            raise BadInput(str(error) + other_sizes) from None
         if not (isinstance(result, tuple) and len(result) == 4):
             raise BadInput("gf13_slack_qp must return four things: return H_aug, f_aug, A, b.")
         names = ("H_aug", "f_aug", "A", "b")
@@ -521,19 +612,20 @@ def diagnose_slack_qp(build):
                            "the four arrays H_aug, f_aug, A, b.")
         H_aug, f_aug, A, b = (array(part, name) for part, name in zip(result, names))
         size = H_aug.shape[0] if H_aug.ndim == 2 else -1
-        if H_aug.ndim == 2 and size == n + len(w_soft):
+        if H_aug.ndim == 2 and size == n + len(w_soft) != n + 1:
             raise BadInput(f"Your QP has n + {len(w_soft)} variables: one slack per soft row, "
                            "like the chapter's. This exercise shares one slack delta among "
                            f"all the soft rows: n + 1 = {n + 1} variables.")
         if H_aug.shape != (n + 1, n + 1):
             raise BadInput(f"H_aug must be (n + 1) x (n + 1) = {n + 1} x {n + 1}, the "
-                           f"variables qdot and delta; yours has shape {H_aug.shape}.")
+                           f"variables qdot and delta; yours has shape {H_aug.shape}."
+                           + other_sizes)
         if f_aug.shape != (n + 1,):
             raise BadInput(f"f_aug must have n + 1 = {n + 1} entries; yours has shape "
-                           f"{f_aug.shape}.")
+                           f"{f_aug.shape}." + other_sizes)
         if A.ndim != 2 or A.shape[1] != n + 1 or b.shape != (A.shape[0],):
             raise BadInput(f"A must have n + 1 = {n + 1} columns and b one entry per row of "
-                           f"A; yours have shapes {A.shape} and {b.shape}.")
+                           f"A; yours have shapes {A.shape} and {b.shape}." + other_sizes)
         if A.shape[0] > MAX_SLACK_ROWS:
             raise BadInput(f"A has {A.shape[0]} rows; this QP has one per hard and soft row "
                            f"({len(w_hard) + len(w_soft)} here), and perhaps a row delta >= 0.")
@@ -548,31 +640,46 @@ def diagnose_slack_qp(build):
             if "inconsistent" in str(error):
                 problems.append("Your QP has no solution: the slack does not relax the soft "
                                 "rows. In the rows of W_soft, delta's column is -1 (W_soft qdot "
-                                "- delta <= w_soft); the hard rows get 0.")
+                                "- delta <= w_soft); the hard rows get 0." + other_sizes)
             else:
                 problems.append(f"quadprog cannot solve your QP ({error}): is H_aug "
                                 "symmetric and positive definite?")
             break
         reference = _shared_slack_reference(*data)
-        qdot = x[:n]
-        if np.allclose(qdot, reference[:n], atol=1e-6) and abs(abs(x[n]) - reference[n]) < 1e-6:
+
+        def same_minimizer(qdot, delta):
+            return (np.allclose(qdot, reference[:n], atol=1e-6)
+                    and abs(abs(delta) - reference[n]) < 1e-6)
+
+        if same_minimizer(x[:n], x[n]):
             problem = _slack_structure(H_aug, f_aug, A, b, data)
             if problem is None:
                 continue
             problems.append(problem)
             break
-        if np.any(W_hard @ qdot > w_hard + 1e-6):
+        if same_minimizer(x[1:], x[0]):
+            problems.append("Your QP is right with its variables in the order [delta; qdot]: "
+                            "the exercise's x is [qdot; delta], qdot's n entries first and "
+                            "delta last, which is how the controller reads x (x[:n] is the "
+                            "command).")
+            break
+        if np.any(W_hard @ x[:n] > w_hard + 1e-6):
             if np.allclose(x, _shared_slack_reference(*data, slack_on_hard=True), atol=1e-6):
                 problems.append("Your slack relaxes the hard rows too: their column for delta "
                                 "must be 0, so that no slack ever breaks them.")
             else:
                 problems.append("Your solution breaks a hard row: W_hard qdot <= w_hard must "
-                                "hold as it is, without delta.")
+                                "hold as it is, without delta." + other_sizes)
             break
+        scale = H_aug[0, 0] / H[0, 0]
         weight = next((w for w in (0.5, 2.0) if np.allclose(
             x, _shared_slack_reference(*data, weight=w), atol=1e-6)), None)
         if weight is not None:
             problems.append(_penalty_message(weight))
+        elif np.abs(f).max() > 1e-9 and np.all(np.abs(f_aug[:n]) < 1e-12):
+            problems.append("f_aug has no f: its first n entries are 0, so your QP forgets the "
+                            "linear term f^T qdot of the objective, the task's pull. f_aug is f "
+                            "with a 0 for delta.")
         elif abs(f_aug[n]) > 1e-12:
             problems.append(LINEAR_TERM)
         elif np.any(np.abs(H_aug[:n, n]) > 1e-12) or np.any(np.abs(H_aug[n, :n]) > 1e-12):
@@ -583,109 +690,50 @@ def diagnose_slack_qp(build):
         elif not np.allclose(H_aug[:n, :n] / H_aug[n, n] * rho, H, atol=1e-9):
             problems.append("The top-left block of H_aug must be the controller's H (the "
                             "objective in qdot does not change).")
+        elif not np.allclose(f_aug[:n], scale * f, rtol=1e-6, atol=1e-9):
+            problems.append("The first n entries of f_aug must be the controller's f (the "
+                            "objective in qdot does not change), and the last one 0.")
         else:
             problems.append(f"Your QP's solution differs from the reference in test problem "
                             f"{index + 1} (qdot or delta): check the rows of A and b, hard rows "
-                            "first then soft rows, with delta's column 0 and -1.")
+                            "first then soft rows, with delta's column 0 and -1." + other_sizes)
         break
-    return verdict(problems, "Your QP has the minimizer of the shared-slack QP on three test "
-                   "problems whose soft rows cannot all hold.")
+    return verdict(problems, f"Your QP has the minimizer of the shared-slack QP on "
+                   f"{len(test_problems)} test problems of different sizes whose soft rows "
+                   "cannot all hold, and it is that QP.")
 
 
 # ---------------------------------------------------------------------------
-# Exercise 14: how far a sampled loop leaves a keep-in sphere (section 4)
+# Exercise 14: which rows may give way (section 3), judged on the runs
 
-def _either(value, forms, relative=0.01):
-    """value is within `relative` of one of the forms."""
-    return any(abs(value - form) <= relative * abs(form) for form in forms)
-
-
-@exercise(GOING_FURTHER, 14)
-def diagnose_sampled_excursion(excursion, largest_tau, radius, speed, tau, eta_d, tolerance):
-    """excursion: the steady distance beyond a keep-in sphere of radius R of a
-    tip sliding along its border at speed V, sampled at tau with the VFI gain
-    eta_d: tau V^2 / (2 R eta_d) (or sqrt(R^2 + tau V^2 / eta_d) - R, its
-    exact balance); largest_tau: the longest sampling time whose excursion
-    stays within `tolerance`: 2 R eta_d tolerance / V^2 (or
-    ((R + tolerance)^2 - R^2) eta_d / V^2)."""
-    answered(excursion, largest_tau)
-    excursion = number(excursion, "gf14_excursion")
-    largest_tau = number(largest_tau, "gf14_largest_tau")
-    R, V = number(radius, "radius"), number(speed, "speed")
-    tau, eta_d, tolerance = number(tau, "tau"), number(eta_d, "eta_d"), number(tolerance, "tolerance")
-
-    excursion_forms = (tau * V**2 / (2 * R * eta_d), np.sqrt(R**2 + tau * V**2 / eta_d) - R)
-    tau_forms = (2 * R * eta_d * tolerance / V**2, ((R + tolerance)**2 - R**2) * eta_d / V**2)
-    problems = []
-    if not _either(excursion, excursion_forms):
-        if _either(excursion, tuple(1000 * form for form in excursion_forms)):
-            problems.append("gf14_excursion looks like millimetres: give it in metres, the "
-                            "unit of the data (1 mm = 0.001 m).")
-        elif excursion <= 0:
-            problems.append("gf14_excursion must be positive: it is how far the tip ends up "
-                            "outside the sphere.")
-        elif _either(excursion, (tau**2 * V**2 / (2 * R),)):
-            problems.append("gf14_excursion is what one step leaves: the row then pulls back "
-                            "only tau eta_d times the excursion per step, so the excursion "
-                            "grows until what it pulls back equals what one step leaves.")
-        elif _either(excursion, (tau * V**2 / eta_d,)):
-            problems.append("gf14_excursion is the excursion of the squared distance D, in "
-                            "m^2: convert it to a distance, d - R = (D - R^2) / (d + R), "
-                            "about (D - R^2) / (2R).")
-        elif _either(excursion, (tau * V**2 / (R * eta_d),)):
-            problems.append("gf14_excursion is twice the settled excursion: the distance "
-                            "beyond the border is d - R = (D - R^2) / (d + R), and d + R is "
-                            "about 2R, not R.")
-        elif eta_d != 1 and _either(excursion, (tau * V**2 / (2 * R),)):
-            problems.append("gf14_excursion leaves out the VFI gain: a larger eta_d pulls the "
-                            "tip back faster, and the excursion shrinks with it.")
-        elif _either(excursion, (tau * V / (2 * R * eta_d),)):
-            problems.append("gf14_excursion uses V where V^2 is meant: one step of length "
-                            "tau V along the tangent ends (tau V)^2 / (2R) outside.")
-        else:
-            problems.append("gf14_excursion is not the balance of section 4: one tangential "
-                            "step adds (tau V)^2 to D, the row removes tau eta_d (D - R^2).")
-    if not _either(largest_tau, tau_forms):
-        if _either(largest_tau, tuple(1000 * form for form in tau_forms)):
-            problems.append("gf14_largest_tau looks like milliseconds: give it in seconds, "
-                            "the unit of the data (1 ms = 0.001 s).")
-        elif largest_tau <= 0:
-            problems.append("gf14_largest_tau must be a positive time.")
-        elif _either(largest_tau, (np.sqrt(2 * R * tolerance) / V,)):
-            problems.append("gf14_largest_tau keeps one step's miss within the tolerance, but "
-                            "the excursion the loop settles at is larger than one step's miss: "
-                            "solve the excursion formula for tau.")
-        elif _either(largest_tau, (2 * R * tolerance / V**2,)) and eta_d != 1:
-            problems.append("gf14_largest_tau leaves out eta_d: solve your excursion formula, "
-                            "with eta_d in it, for tau.")
-        else:
-            problems.append("gf14_largest_tau: the excursion grows in proportion to tau; "
-                            "solve excursion(tau) = tolerance for tau.")
-    return verdict(problems, "Both numbers follow from the balance of section 4 (the "
-                   "approximate and the exact forms both pass).")
-
-
-# ---------------------------------------------------------------------------
-# Exercise 15: which constraint to soften (section 3), judged on the run
-
-#: The scene of exercise 15, as its answer cell states it: the planar arm from
+#: The scene of exercise 14, as its answer cell states it: the planar arm from
 #: q(0) = pi/16 (1, ..., 1), the lesson's joint limits +-pi/8 (eta_JL = 1), a
 #: wall x = 5.5 - 0.5 t (normal -i, towards the robot) that stops at x = 2.6
 #: (t = 5.8 s), a margin of 0.5 m from it, the target 7 i beyond it, the
-#: translation controller (gain 10, damping 1) with a slack of weight rho = 10
-#: on every soft row, eta_d = 1, tau = 0.01 s, 6 s.
+#: translation controller (gain 10, damping 1), eta_d = 1, tau = 0.01 s, 8 s.
+#: The learner's choice runs twice, with a slack of weight rho on every soft
+#: row: cheap (10), where the task pushes the soft rows all the way, and dear
+#: (1000), where a soft margin gives way only a little (section 3, what rho
+#: changes). With the dear slack the margin must be kept where it can be: at
+#: the end, 2.2 s after the wall stopped where the curled arm can keep 0.5 m
+#: from it, the nearest frame at least `kept` of the margin from the wall.
 SOFTEN_SCENE = dict(wall_start=5.5, wall_speed=0.5, wall_stop=2.6, margin=0.5,
-                    q0=np.pi / 16, limit=np.pi / 8, target=(7.0, 0.0, 0.0), rho=10.0,
-                    tau=0.01, duration=6.0)
+                    q0=np.pi / 16, limit=np.pi / 8, target=(7.0, 0.0, 0.0),
+                    rhos=(10.0, 1000.0), tau=0.01, duration=8.0, kept=0.5)
 #: Rows that one step's QP may have: 7 frames x a few kinds, 14 joint limits,
 #: with room; more is not a choice among this scene's rows.
 MAX_SOFTEN_ROWS = 200
+#: A joint beyond its limit, or a frame behind the wall, by more than this is
+#: a broken row: far above the solver's round-off (1e-14) and a learner's
+#: numerics (rows from finite differences or float32, 1e-8), far below any
+#: mistake (centimetres).
+SOFTEN_TOLERANCE = 1e-6
 
 
 def _soften_rows(result, n):
-    """W_soft, w_soft, W_hard, w_hard from the learner's gf15_rows, checked."""
+    """W_soft, w_soft, W_hard, w_hard from the learner's gf14_rows, checked."""
     if not (isinstance(result, tuple) and len(result) == 4):
-        raise BadInput("gf15_rows must return four things: return W_soft, w_soft, W_hard, "
+        raise BadInput("gf14_rows must return four things: return W_soft, w_soft, W_hard, "
                        "w_hard (an empty soft or hard part is np.zeros((0, n)), np.zeros(0)).")
     names = ("W_soft", "w_soft", "W_hard", "w_hard")
     # Read up to a generous size here: the row count gets its own message below.
@@ -698,7 +746,7 @@ def _soften_rows(result, n):
             raise BadInput(f"The {which} rows must be W_{which} with {n} columns and w_{which} "
                            f"with one entry per row; yours have shapes {W.shape} and {w.shape}.")
         if W.shape[0] > MAX_SOFTEN_ROWS:
-            raise BadInput(f"gf15_rows returned {W.shape[0]} {which} rows; this scene has 14 "
+            raise BadInput(f"gf14_rows returned {W.shape[0]} {which} rows; this scene has 14 "
                            "joint-limit rows and 7 per kind of wall row.")
     return (W_soft.reshape(-1, n), w_soft.reshape(-1), W_hard.reshape(-1, n), w_hard.reshape(-1))
 
@@ -722,72 +770,279 @@ def _soften_command(controller, robot, solver, q, target, W_soft, w_soft, W_hard
     return np.asarray(solution, dtype=float)[:n]
 
 
-@exercise(GOING_FURTHER, 15)
-def diagnose_softened_constraint(rows):
-    """rows(q, t) -> (W_soft, w_soft, W_hard, w_hard): the learner's choice of
-    which rows of exercise 15's scene get a slack. The check runs the scene
-    itself (SOFTEN_SCENE: its own robot, controller and slack QP; only the rows
-    come from the learner) and judges the motion, with its own geometry: no
-    joint beyond its limits, no joint frame behind the wall, and no stop
-    (hard rows that conflict) in the 6 s, where a safe motion exists."""
-    rows = _function(rows, "gf15_rows", "gf15_rows(q, t) returning W_soft, w_soft, W_hard, w_hard")
+def _soften_wall_x(t):
     scene = SOFTEN_SCENE
-    robot = SevenDofPlanarRobotDH.kinematics()
+    return max(scene["wall_stop"], scene["wall_start"] - scene["wall_speed"] * t)
+
+
+def _soften_scene_rows(robot, q, t):
+    """The scene's own rows at (q, t), by kind: the joint limits, the margin
+    rows (d_safe = the margin) and the contact rows (d_safe = 0), each (W, w),
+    computed here from the robot model: what gf14_joint_limits and
+    gf14_wall_rows give."""
+    scene = SOFTEN_SCENE
+    n = len(q)
+    moving = scene["wall_start"] - scene["wall_speed"] * t > scene["wall_stop"]
+    zeta = -scene["wall_speed"] if moving else 0.0
+    J_x, x = [], []
+    for i in range(n):
+        position, J_t = _frame(robot, q, i)
+        J_x.append(J_t[0])
+        x.append(position[0])
+    J_x, x = np.array(J_x), np.array(x)
+
+    def wall(margin):        # -J_d qdot <= eta_d (d - margin) + zeta, J_d = -J_x
+        return J_x, _soften_wall_x(t) - x - margin + zeta
+
+    identity = np.eye(n)
+    return {"joint limits": (np.vstack([-identity, identity]),
+                             np.r_[scene["limit"] + q, scene["limit"] - q]),
+            "margin": wall(scene["margin"]), "contact": wall(0.0)}
+
+
+def _soften_choice(robot, q, t, W_soft, w_soft, W_hard, w_hard):
+    """Where each kind of the scene's rows is in the learner's choice at (q, t):
+    "hard", "soft", "absent" or "partly" (some rows of the kind missing, or
+    split), found row by row up to order and positive factors."""
+    choice = {}
+    soft, hard = rows.normalized(W_soft, w_soft), rows.normalized(W_hard, w_hard)
+    for kind, (W, w) in _soften_scene_rows(robot, q, t).items():
+        reference = rows.normalized(W, w)
+        in_soft = [i is not None for i in rows.match(*soft, *reference)]
+        in_hard = [i is not None for i in rows.match(*hard, *reference)]
+        if all(in_hard) and not any(in_soft):
+            choice[kind] = "hard"
+        elif all(in_soft) and not any(in_hard):
+            choice[kind] = "soft"
+        elif not any(in_soft) and not any(in_hard):
+            choice[kind] = "absent"
+        else:
+            choice[kind] = "partly"
+    return choice
+
+
+def _soften_run(rows_of, robot, rho):
+    """The scene, run with the learner's rows and a slack of weight rho on
+    each soft row. Returns q at every sample up to the end or the stop, the
+    step of the stop (None if it never stopped) and the rows at every step."""
+    scene = SOFTEN_SCENE
     n = robot.get_dim_configuration_space()
     solver = DQ_QuadprogSolver()          # kept in a name while the controller lives
     controller = DQ_ClassicQPController(robot, solver)
     controller.set_control_objective(ControlObjective.Translation)
     controller.set_gain(10.0)
     controller.set_damping(1.0)
-    tau, limit = scene["tau"], scene["limit"]
+    tau = scene["tau"]
     target = DQ(np.r_[0.0, scene["target"]])
-
-    def wall_x(t):
-        return max(scene["wall_stop"], scene["wall_start"] - scene["wall_speed"] * t)
-
     q = np.full(n, scene["q0"])
-    samples, stop = [q], None
+    samples, chosen = [q], []
     for k in range(int(round(scene["duration"] / tau))):
-        W_soft, w_soft, W_hard, w_hard = _soften_rows(
-            _call(rows, "gf15_rows", q.copy(), k * tau), n)
+        chosen.append(_soften_rows(rows_of(q.copy(), k * tau), n))
         try:
-            u = _soften_command(controller, robot, solver, q, target, W_soft, w_soft,
-                                W_hard, w_hard, scene["rho"])
+            u = _soften_command(controller, robot, solver, q, target, *chosen[-1], rho)
         except ValueError as error:
             if "inconsistent" not in str(error):
                 raise BadInput(f"quadprog cannot solve the QP of your rows at t = {k * tau:.2f} s "
                                f"({error}): are they finite numbers?") from None
-            stop = k
-            break
+            return np.array(samples), k, chosen
         q = q + tau * u
         samples.append(q)
-    samples = np.array(samples)
+    return np.array(samples), None, chosen
 
-    # The judgement, on the motion alone.
-    beyond = np.maximum(samples - limit, -limit - samples).max(axis=1)
-    frames_x = np.array([[_position(translation(robot.fkm(q_, i)))[0] for i in range(n)]
-                         for q_ in samples])
-    gap = np.array([wall_x(k * tau) for k in range(len(samples))]) - frames_x.max(axis=1)
-    what = (f"The check ran your rows in the scene for {scene['duration']:g} s "
-            f"(rho = {scene['rho']:g}). ")
-    if beyond.max() > 1e-6:
-        k = int(np.argmax(beyond > 1e-6))
-        return verdict([what + f"At t = {k * tau:.2f} s a joint is {beyond.max():.4f} rad beyond "
-                        "its limit (at the most): a slack let the joint limits give way. A real "
-                        "joint stops at its mechanical limit, so the motion the QP planned is not "
-                        "the one the robot makes: the joint limits stay hard."], "")
-    if gap.min() < -1e-9:
-        k = int(np.argmax(gap < -1e-9))
-        return verdict([what + f"From t = {k * tau:.2f} s a joint frame is behind the wall "
-                        f"({-gap.min():.4f} m at the deepest): nothing hard kept the frames off "
-                        "the wall. A soft row may be broken whenever the task pulls hard "
-                        "enough, so the collision itself needs a row that never softens."], "")
-    if stop is not None:
-        return verdict([what + f"At t = {stop * tau:.2f} s your hard rows conflict (quadprog: "
-                        "constraints are inconsistent) and the robot has to stop, with the wall "
-                        f"still {gap[-1]:.4f} m from the nearest joint frame. Yet a motion that "
-                        "breaks neither the joint limits nor the wall exists for the whole run: "
-                        "one of your hard rows is a preference that may give way."], "")
-    return verdict([], what + "It ran to the end, no joint beyond its limits, no joint frame "
-                   f"behind the wall (the nearest came {gap.min():.4f} m from it): your soft "
+
+#: What a wrong choice is told, by the kind of rows it got wrong. {what}: what
+#: happened in the run; each names the mistake and what to do instead.
+SOFTEN_MESSAGES = {
+    "no rows": "{what}: your rows are empty, so nothing keeps the joints within their limits "
+               "or the frames off the wall. Return the rows of the scene, each kind soft or "
+               "hard.",
+    "every row soft": "{what}: every row of yours is soft (W_hard is empty). A slack is a price, "
+                      "and when the slack is cheap the task pays it: the joint limits and the "
+                      "contact rows, which must never give way, are hard rows.",
+    "limits soft": "{what}: a slack let the joint limits give way. A real joint stops at its "
+                   "mechanical limit, so the motion the QP planned is not the one the robot "
+                   "makes: the joint limits stay hard.",
+    "limits absent": "{what}: your rows have no joint limits (gf14_joint_limits(q)), so nothing "
+                     "kept the joints within +-pi/8. They are hard rows: the hardware cannot "
+                     "follow a command beyond them.",
+    "limits": "{what}: the joint limits must be among your hard rows, as gf14_joint_limits(q) "
+              "gives them.",
+    "contact soft": "{what}: your contact rows (margin 0) are soft, and the task pulled the "
+                    "frames through them. The row that keeps the frames off the wall must "
+                    "never soften: make the contact rows hard.",
+    "contact absent": "{what}: nothing hard kept the frames off the wall. A soft row may be "
+                      "broken whenever the task pulls hard enough, so the collision itself "
+                      "needs a row that never softens: the contact rows, "
+                      "gf14_wall_rows(q, t, 0), hard, beneath the soft margin.",
+    "contact": "{what}: nothing hard kept the frames off the wall: the contact rows, "
+               "gf14_wall_rows(q, t, 0), belong with your hard rows.",
+    "margin hard": "{what}: your margin rows are hard. The margin is a preference: while the "
+                   "wall comes in faster than the arm can curl away from it, the margin has to "
+                   "give way, and only a soft row can.",
+    "stop": "{what}. Yet a motion that breaks neither the joint limits nor the wall exists for "
+            "the whole run: one of your hard rows is a preference that may give way.",
+    "margin absent": "{what}: your rows keep no margin at all. The margin is a preference, so it "
+                     "is soft, but it must be there: the margin rows, "
+                     "gf14_wall_rows(q, t, gf14_margin), soft, above the hard contact rows.",
+    "margin": "{what}: your soft rows do not keep the margin where it can be kept. The margin "
+              "rows are gf14_wall_rows(q, t, gf14_margin), soft.",
+}
+
+
+def _soften_mistake(failure, choice, W_soft, W_hard):
+    """The key of SOFTEN_MESSAGES for a run's failure ("limits", "contact",
+    "stop" or "margin") and the learner's choice of rows where it happened."""
+    if len(W_soft) == 0 and len(W_hard) == 0:
+        return "no rows"
+    if len(W_hard) == 0 and failure in ("limits", "contact"):
+        return "every row soft"
+    kind = {"limits": "joint limits", "contact": "contact", "margin": "margin"}.get(failure)
+    if failure == "stop":
+        return "margin hard" if choice["margin"] == "hard" else "stop"
+    specific = f"{failure} {choice[kind]}"
+    return specific if specific in SOFTEN_MESSAGES else failure
+
+
+@exercise(GOING_FURTHER, 14)
+def diagnose_softened_constraint(rows_of):
+    """rows_of(q, t) -> (W_soft, w_soft, W_hard, w_hard): the learner's choice
+    of which rows of exercise 14's scene get a slack. The check runs the scene
+    itself (SOFTEN_SCENE: its own robot, controller and slack QP; only the rows
+    come from the learner), once with a cheap slack and once with a dear one,
+    and judges each motion with its own geometry: no joint beyond its limits,
+    no joint frame behind the wall, no stop (hard rows that conflict) in the
+    8 s, where a safe motion exists; and, with the dear slack, the margin kept
+    where it can be, at the end. Which message a failure gets depends on where
+    the learner put each kind of the scene's rows (_soften_choice)."""
+    rows_of = _function(rows_of, "gf14_rows",
+                        "gf14_rows(q, t) returning W_soft, w_soft, W_hard, w_hard")
+    scene = SOFTEN_SCENE
+    tau, limit, margin = scene["tau"], scene["limit"], scene["margin"]
+    robot = SevenDofPlanarRobotDH.kinematics()
+    n = robot.get_dim_configuration_space()
+
+    def learners(q, t):
+        return _call(rows_of, "gf14_rows", q, t)
+
+    stands_still = (scene["wall_start"] - scene["wall_stop"]) / scene["wall_speed"]
+    nearest = {}
+    for rho in scene["rhos"]:
+        samples, stop, chosen = _soften_run(learners, robot, rho)
+        beyond = np.maximum(samples - limit, -limit - samples).max(axis=1)
+        frames_x = np.array([[_frame(robot, q, i)[0][0] for i in range(n)] for q in samples])
+        gap = (np.array([_soften_wall_x(k * tau) for k in range(len(samples))])
+               - frames_x.max(axis=1))
+        what = f"With rho = {rho:g}"
+        failure = None
+        # k: the step whose rows are read for the message (for a broken row,
+        # the step that led to the first sample where it is broken).
+        if beyond.max() > SOFTEN_TOLERANCE:
+            k = max(int(np.argmax(beyond > SOFTEN_TOLERANCE)) - 1, 0)
+            failure = "limits"
+            what += (f", from t = {(k + 1) * tau:.2f} s a joint is beyond its limit "
+                     f"({beyond.max():.4f} rad at the most)")
+        elif gap.min() < -SOFTEN_TOLERANCE:
+            k = max(int(np.argmax(gap < -SOFTEN_TOLERANCE)) - 1, 0)
+            failure = "contact"
+            what += (f", from t = {(k + 1) * tau:.2f} s a joint frame is behind the wall "
+                     f"({-gap.min():.4f} m at the deepest)")
+        elif stop is not None:
+            k = stop
+            failure = "stop"
+            what += (f", at t = {stop * tau:.2f} s your hard rows conflict (quadprog: "
+                     "constraints are inconsistent) and the robot has to stop, with the wall "
+                     f"still {gap[-1]:.4f} m from the nearest joint frame")
+        elif rho == max(scene["rhos"]) and gap[-1] < scene["kept"] * margin:
+            k = len(chosen) - 1
+            failure = "margin"
+            what += (f", the slack is dear: from t = {stands_still:.2f} s the wall stands still, "
+                     f"where the arm can keep {margin:g} m from it, yet at the end your nearest "
+                     f"joint frame is {gap[-1]:.4f} m from the wall, less than half the margin")
+        if failure is not None:
+            W_soft, w_soft, W_hard, w_hard = chosen[k]
+            choice = _soften_choice(robot, samples[k], k * tau, W_soft, w_soft, W_hard, w_hard)
+            mistake = _soften_mistake(failure, choice, W_soft, W_hard)
+            return verdict([SOFTEN_MESSAGES[mistake].format(what=what)], "")
+        nearest[rho] = (gap.min(), gap[-1])
+    cheap, dear = min(scene["rhos"]), max(scene["rhos"])
+    return verdict([], f"The check ran your rows for {scene['duration']:g} s with rho = "
+                   f"{cheap:g} and rho = {dear:g}: both ran to the end, no joint beyond its "
+                   f"limits, no joint frame behind the wall (with rho = {cheap:g} the nearest "
+                   f"came {nearest[cheap][0]:.4f} m from it), and with rho = {dear:g} the frames "
+                   f"ended {nearest[dear][1]:.4f} m from the wall once it stood still. Your soft "
                    "rows gave way where needed, your hard rows held.")
+
+
+# ---------------------------------------------------------------------------
+# Exercise 15: how far a sampled loop leaves a keep-in sphere (section 4)
+
+def _either(value, forms, relative=0.01):
+    """value is within `relative` of one of the forms."""
+    return any(abs(value - form) <= relative * abs(form) for form in forms)
+
+
+@exercise(GOING_FURTHER, 15)
+def diagnose_sampled_excursion(excursion, largest_tau, radius, speed, tau, eta_d, tolerance):
+    """excursion: the steady distance beyond a keep-in sphere of radius R of a
+    tip sliding along its border at speed V, sampled at tau with the VFI gain
+    eta_d: tau V^2 / (2 R eta_d) (or sqrt(R^2 + tau V^2 / eta_d) - R, its
+    exact balance); largest_tau: the longest sampling time whose excursion
+    stays within `tolerance`: 2 R eta_d tolerance / V^2 (or
+    ((R + tolerance)^2 - R^2) eta_d / V^2)."""
+    answered(excursion, largest_tau)
+    excursion = number(excursion, "gf15_excursion")
+    largest_tau = number(largest_tau, "gf15_largest_tau")
+    R, V = number(radius, "radius"), number(speed, "speed")
+    tau, eta_d, tolerance = number(tau, "tau"), number(eta_d, "eta_d"), number(tolerance, "tolerance")
+
+    excursion_forms = (tau * V**2 / (2 * R * eta_d), np.sqrt(R**2 + tau * V**2 / eta_d) - R)
+    tau_forms = (2 * R * eta_d * tolerance / V**2, ((R + tolerance)**2 - R**2) * eta_d / V**2)
+    problems = []
+    if not _either(excursion, excursion_forms):
+        if _either(excursion, tuple(1000 * form for form in excursion_forms)):
+            problems.append("gf15_excursion looks like millimetres: give it in metres, the "
+                            "unit of the data (1 mm = 0.001 m).")
+        elif excursion <= 0:
+            problems.append("gf15_excursion must be positive: it is how far the tip ends up "
+                            "outside the sphere.")
+        elif _either(excursion, (tau**2 * V**2 / (2 * R),)):
+            problems.append("gf15_excursion is what one step leaves: the row then pulls back "
+                            "only tau eta_d times the excursion per step, so the excursion "
+                            "grows until what it pulls back equals what one step leaves.")
+        elif _either(excursion, (tau * V**2 / eta_d,)):
+            problems.append("gf15_excursion is the excursion of the squared distance D, in "
+                            "m^2: convert it to a distance, d - R = (D - R^2) / (d + R), "
+                            "about (D - R^2) / (2R).")
+        elif _either(excursion, (tau * V**2 / (R * eta_d),)):
+            problems.append("gf15_excursion is twice the settled excursion: the distance "
+                            "beyond the border is d - R = (D - R^2) / (d + R), and d + R is "
+                            "about 2R, not R.")
+        elif eta_d != 1 and _either(excursion, (tau * V**2 / (2 * R),)):
+            problems.append("gf15_excursion leaves out the VFI gain: a larger eta_d pulls the "
+                            "tip back faster, and the excursion shrinks with it.")
+        elif _either(excursion, (tau * V / (2 * R * eta_d),)):
+            problems.append("gf15_excursion uses V where V^2 is meant: one step of length "
+                            "tau V along the tangent ends (tau V)^2 / (2R) outside.")
+        else:
+            problems.append("gf15_excursion is not the balance of section 4: one tangential "
+                            "step adds (tau V)^2 to D, the row removes tau eta_d (D - R^2).")
+    if not _either(largest_tau, tau_forms):
+        if _either(largest_tau, tuple(1000 * form for form in tau_forms)):
+            problems.append("gf15_largest_tau looks like milliseconds: give it in seconds, "
+                            "the unit of the data (1 ms = 0.001 s).")
+        elif largest_tau <= 0:
+            problems.append("gf15_largest_tau must be a positive time.")
+        elif _either(largest_tau, (np.sqrt(2 * R * tolerance) / V,)):
+            problems.append("gf15_largest_tau keeps one step's miss within the tolerance, but "
+                            "the excursion the loop settles at is larger than one step's miss: "
+                            "solve the excursion formula for tau.")
+        elif _either(largest_tau, (2 * R * tolerance / V**2,)) and eta_d != 1:
+            problems.append("gf15_largest_tau leaves out eta_d: solve your excursion formula, "
+                            "with eta_d in it, for tau.")
+        else:
+            problems.append("gf15_largest_tau: the excursion grows in proportion to tau; "
+                            "solve excursion(tau) = tolerance for tau.")
+    return verdict(problems, "Both numbers follow from the balance of section 4 (the "
+                   "approximate and the exact forms both pass).")
+
+

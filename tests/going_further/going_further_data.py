@@ -14,8 +14,31 @@ N = 7
 # Exercise 11's bar and exercise 12's link.
 BAR_START, BAR_END = 3 * i_ + 2 * j_, 5 * i_ + 2 * j_
 LINK = 3
-# Exercise 14's data, as in its answer cell.
+# Exercise 15's data, as in its answer cell.
 R, V, TAU, ETA, TOLERANCE = 0.1, 0.4, 0.004, 3.0, 0.001
+
+
+# --- A learner's numerics --------------------------------------------------------
+# Right answers as a learner's own numerics give them, which every check must
+# accept: central differences (the course's, lesson section 7) with h from
+# 1e-6 to 1e-4, float32 arithmetic, numbers typed to 7 significant digits.
+
+def central_difference(function, q, h):
+    """Central differences of a scalar function of q: one row of len(q)."""
+    return np.array([(function(q + h * e) - function(q - h * e)) / (2 * h)
+                     for e in np.eye(len(q))])
+
+
+def seven_digits(value):
+    """value (a number or an array) written with 7 significant digits."""
+    array = np.asarray(value, dtype=float)
+    typed = np.array([float(f"{entry:.6e}") for entry in array.ravel()]).reshape(array.shape)
+    return typed if array.shape else float(typed)
+
+
+def float32(value):
+    """value computed in float32 (what a GPU or a careless dtype gives)."""
+    return np.asarray(value, dtype=np.float32)
 
 
 def closest_on_segment(a, b, p):
@@ -87,7 +110,7 @@ def shared_slack(H, f, W_hard, w_hard, W_soft, w_soft, rho):
     return H_aug, np.concatenate([f, [0.0]]), A, np.concatenate([w_hard, w_soft])
 
 
-# --- Exercise 15 ------------------------------------------------------------------
+# --- Exercise 14 ------------------------------------------------------------------
 # The scene of its answer cell, written again: the wall x = 5.5 - 0.5 t that
 # stops at x = 2.6, the joint limits +-pi/8.
 
@@ -122,3 +145,17 @@ def layered_rows(q, t):
     """The reference choice: the margin soft; the contact rows and the joint limits hard."""
     return (*soften_wall_rows(q, t, 0.5),
             *stack(soften_joint_limits(q), soften_wall_rows(q, t, 0.0)))
+
+
+def soften_wall_rows_by_differences(q, t, margin, h=1e-4):
+    """The same rows with J_x from central differences of the frames' x."""
+    W, w = soften_wall_rows(q, t, margin)
+    x = lambda q_: np.cumsum(np.cos(np.cumsum(q_)))     # noqa: E731
+    J_x = np.array([central_difference(lambda q_, i=i: x(q_)[i], q, h) for i in range(N)])
+    return J_x, w
+
+
+def layered_rows_by_differences(q, t):
+    """The layered choice, its wall rows' Jacobians from central differences."""
+    return (*soften_wall_rows_by_differences(q, t, 0.5),
+            *stack(soften_joint_limits(q), soften_wall_rows_by_differences(q, t, 0.0)))

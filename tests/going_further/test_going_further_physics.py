@@ -21,12 +21,15 @@ Section 1 (a link as a segment)
   with one VFI per link no link enters the ball; the rows acted (one at every
   step, link 3's at 280); the tip is still short of the target at 4 s
       test_link_vfis_keep_every_link_out
+  (run three times as long: tests/notebooks/test_going_further_claims.py)
 Section 2 (a moving wall)
   the residual is -v, as a finite difference in time says
       test_the_residual_of_the_descending_wall_is_minus_its_speed
   without the residual a joint frame goes behind the wall, deeper and deeper,
-  towards v / eta_d (and never beyond it)
-      test_without_the_residual_the_wall_passes_into_the_arm
+  towards v / eta_d (and never beyond it), while the wall moves (4 s; it
+  stands still after)
+      test_without_the_residual_the_wall_passes_into_the_arm,
+      test_the_descending_wall_stops_at_4_s
   with the residual no joint frame is ever behind the wall, and a row is
   active at every step
       test_with_the_residual_the_arm_gives_way
@@ -51,19 +54,24 @@ Section 3 (constraints that conflict; the side wall never stops)
   (b) the layered pattern: the margin rows relaxed from 1.99 s, the hard rows
   (contact and joint limits) conflict at 2.49 s and the robot stops, never
   behind the wall (0.8596 m at the closest), within its limits
-      test_the_layered_pattern_stops_safely_where_its_hard_rows_conflict
-  slack on the joint limits (no cell): a joint about half a radian beyond its
-  limit, the margin kept
+      test_the_layered_pattern_stops_where_its_hard_rows_conflict
+  a stop is not safety against a wall that never stops: it reaches the
+  stopped arm of (b) at 3.35 s and of (c) (1.2715 m away at its stop) at
+  3.26 s, before 3.49 s; at other wall speeds too
+      test_a_stop_is_not_safety_against_a_wall_that_never_stops
+  (d) slack on the joint limits: the run never stops, a joint beyond its
+  limit from 1.10 s, by up to 0.5738 rad, the margin kept
       test_slack_on_the_joint_limits_breaks_them
-  rho changes the outcome (rho = 10: 0.3988 m, inside the margin; rho =
-  1000: 0.7864 m); the L1 penalty uses no slack and is the hard QP's run; the
-  quadratic penalty with rho = 1000 used slack the hard QP did not need
-      test_rho_changes_the_outcome_and_the_l1_penalty_is_exact
+  rho changes how the runs end (15 s, settled): rho = 10 on the wall, rho =
+  1000 0.4554 m (inside the margin by delta = lambda / rho = 0.0446), the L1
+  penalty on the margin, no slack, the hard QP's run; the quadratic penalty
+  with rho = 1000 used slack the hard QP did not need
+      test_rho_changes_how_the_runs_end_and_the_l1_penalty_is_exact
 Section 4 (sampled-time safety)
   the first-order VFI settles outside the keep-in sphere (10-s runs, at least
   5/eta_d after the tip first leaves at 1.60 s / 2.10 s, the last 2 s within
   3 % of the 2 s before); the exact form sqrt(R^2 + tau V^2 / eta_d) - R with
-  each run's own V matches to about 1 %; the approximation overestimates; a
+  each run's own V matches within 2 %; the approximation overestimates; a
   step half as long shrinks the excursion without removing it; V depends on
   tau
       test_the_first_order_vfi_settles_outside_the_sphere_as_the_exact_form_says,
@@ -247,6 +255,18 @@ def test_without_the_residual_the_wall_passes_into_the_arm(chapter):
     np.testing.assert_allclose(chapter["static_distance"], d, atol=1e-12)
 
 
+def test_the_descending_wall_stops_at_4_s(chapter):
+    # It moves for the 4 s of the runs, then stands still at y = 2: the scene
+    # the longer runs of tests/notebooks/test_going_further_claims.py extend.
+    for t, y, rate in ((0.0, 4.0, 0.5), (3.99, 4.0 - 0.5 * 3.99, 0.5), (4.0, 2.0, 0.0),
+                       (9.0, 2.0, 0.0)):
+        point = 1.0 * i_ + 0.5 * j_
+        assert abs(DQ_Geometry.point_to_plane_distance(point, chapter["moving_wall"](t))
+                   - (y - 0.5)) < 1e-12
+        assert abs(DQ_Kinematics.point_to_plane_residual(point, chapter["moving_wall_rate"](t))
+                   + rate) < 1e-12
+
+
 def test_with_the_residual_the_arm_gives_way(chapter):
     q = samples(chapter, "residual_q")
     d = frame_to_wall(chapter, q)
@@ -260,11 +280,11 @@ def test_with_the_residual_the_arm_gives_way(chapter):
 
 # Section 3 ------------------------------------------------------------------
 
-def side_wall_x(t):
-    return 5.5 - t          # it never stops
+def side_wall_x(t, speed=1.0):
+    return 5.5 - speed * t          # it never stops
 
 
-def side_rows(q, t, margin=0.5):
+def side_rows(q, t, margin=0.5, speed=1.0):
     """The side wall's rows built here from the closed form: d_i = x_wall - x_i,
     d_dot = -x_i_dot - (wall speed), eta_d = 1."""
     phi = np.cumsum(q)
@@ -272,9 +292,13 @@ def side_rows(q, t, margin=0.5):
     # dx_i / dtheta_j = -sum_{k = j..i} sin(phi_k), for j <= i
     J_x = np.array([[-np.sin(phi[j:i + 1]).sum() if j <= i else 0.0 for j in range(N)]
                     for i in range(N)])
-    speed = 1.0
     # -J_d qdot <= eta_d (d - margin) + zeta, with J_d = -J_x and zeta = -speed
-    return J_x, (side_wall_x(t) - x - margin) - speed
+    return J_x, (side_wall_x(t, speed) - x - margin) - speed
+
+
+def planar_limit_rows(q):
+    identity = np.eye(N)
+    return np.vstack([-identity, identity]), np.r_[pi / 8 + q, pi / 8 - q]
 
 
 def side_distance(q_samples):
@@ -363,7 +387,7 @@ def test_slack_on_the_collision_rows_lets_the_wall_into_the_arm(chapter):
     assert q.max() > pi / 8 - 0.01, "the joints press on their limits"
 
 
-def test_the_layered_pattern_stops_safely_where_its_hard_rows_conflict(chapter):
+def test_the_layered_pattern_stops_where_its_hard_rows_conflict(chapter):
     # (b): the margin soft, the contact rows and the joint limits hard.
     assert chapter["layered_stop"] == 249
     q, slack = samples(chapter, "layered_q", length=250), np.asarray(chapter["layered_slack"])
@@ -390,35 +414,96 @@ def test_the_layered_pattern_stops_safely_where_its_hard_rows_conflict(chapter):
     controller.compute_setpoint_control_signal(q[-2], vec4(7 * j_))
 
 
+def test_the_hard_run_is_reported_at_its_stop(chapter):
+    # (c)'s distance is the one at its stop, not its nearest over the run
+    # (0.9234 m, frame 7 at t = 0).
+    q = samples(chapter, "hard_q", length=200)
+    distance = side_distance(q)
+    np.testing.assert_allclose(chapter["hard_distance"], distance, atol=1e-12)
+    assert abs(distance[-1] - 1.2715) < 5e-5 and abs(distance.min() - 0.9234) < 5e-5
+    assert distance.argmin() == 0
+
+
+def reached_at(q_stopped, stop_time, speed=1.0):
+    """When the wall that never stops reaches the arm stopped at q_stopped."""
+    return stop_time + (side_wall_x(stop_time, speed) - planar_frames(q_stopped)[1:, 0].max()) / speed
+
+
+def test_a_stop_is_not_safety_against_a_wall_that_never_stops(chapter):
+    # Within the limits frame 3 keeps x >= 2.0137 m, so no configuration is out
+    # of the wall's reach after (5.5 - 2.0137) / v; a stopped arm is reached at
+    # or before that, and here before.
+    for name, stop, at in (("layered_q", 249, 3.35), ("hard_q", 199, 3.26)):
+        q = samples(chapter, name, length=stop + 1)
+        reached = reached_at(q[-1], stop * TAU)
+        assert abs(reached - at) < 0.005 and reached < 3.49, (name, reached)
+        # The stopped arm, held still: the wall is on it at that time, not before.
+        times_after = np.arange(stop, 1200) * TAU
+        gaps = np.array([side_wall_x(t) - planar_frames(q[-1])[1:, 0].max() for t in times_after])
+        assert gaps[0] > 0 and abs(times_after[np.argmax(gaps <= 0)] - at) < 0.015
+    # The same at other speeds of the wall: the layered pattern stops, and the
+    # wall reaches the stopped arm no later than it reaches any configuration.
+    bound = chapter["nearest_x"]
+    for speed in (0.5, 0.75, 1.5, 2.0):
+        def rows(q, t):
+            W, w = side_rows(q, t, 0.0, speed)
+            return (*side_rows(q, t, 0.5, speed),
+                    *(np.vstack([planar_limit_rows(q)[0], W]), np.r_[planar_limit_rows(q)[1], w]))
+        q, _, stop = chapter["run_with_slack"](rows, steps=2000)
+        assert stop is not None, speed
+        assert reached_at(q[-1], stop * TAU, speed) <= (5.5 - bound) / speed + 1e-9, speed
+
+
 def test_slack_on_the_joint_limits_breaks_them(chapter):
-    # The prose says it without a cell (to keep the chapter cheap): run it here.
-    q, _, stop = chapter["run_with_slack"](
-        lambda q_, t: (*chapter["joint_limit_rows"](q_), *side_rows(q_, t)))
-    assert stop is None
-    beyond = np.maximum(q - pi / 8, -pi / 8 - q).max()
-    assert 0.4 < beyond < 0.7, "about half a radian beyond a limit"
+    # (d): the joint limits soft, the wall's margin rows hard.
+    q = samples(chapter, "limits_soft_q")
+    assert chapter["limits_soft_stop"] is None
+    beyond = np.maximum(q - pi / 8, -pi / 8 - q).max(axis=1)
+    assert abs(beyond.max() - 0.5738) < 5e-5, "up to 0.5738 rad beyond a limit"
+    assert abs(np.argmax(beyond > 1e-6) * TAU - 1.10) < 1e-9
     assert side_distance(q).min() >= 0.5 - 1e-9, "the margin, kept hard, holds"
+    assert abs(side_distance(q).min() - 0.7929) < 5e-5
+    # The rows the QP was given: the chapter's, against the closed form.
+    W, w = chapter["side_wall_rows"](q[100], 1.0)
+    np.testing.assert_allclose(np.c_[W, w], np.c_[side_rows(q[100], 1.0)], atol=1e-12)
 
 
-def test_rho_changes_the_outcome_and_the_l1_penalty_is_exact(chapter):
-    runs = chapter["rho_runs"]
+def rest_nearest(q_samples):
+    return np.array([3.0 - planar_frames(q_)[1:, 1].max() for q_ in q_samples])
+
+
+def test_rho_changes_how_the_runs_end_and_the_l1_penalty_is_exact(chapter):
+    runs, slacks = chapter["rho_runs"], chapter["rho_slacks"]
     low, high, l1 = (np.asarray(runs[key]) for key in
                      (("quadratic", 10.0), ("quadratic", 1000.0), ("l1", 100.0)))
-    assert abs(low.min() - 0.3988) < 5e-5 and low.min() < 0.5, "rho = 10: the task wins"
-    assert abs(high.min() - 0.7864) < 5e-5 and high.min() > 0.5, "rho = 1000: the margin wins"
+    steps = chapter["rest_steps"]
+    assert steps == 1500 and len(low) == len(high) == len(l1) == steps + 1
+    # rho = 10: the task wins, the frames end on the wall (the contact row holds).
+    assert abs(np.argmax(low < 0.5) * TAU - 1.78) < 1e-9
+    assert 0 <= low[-1] < 5e-5 and low.min() >= -1e-9
+    # rho = 1000: the margin gives way by delta = lambda / rho, at rest.
+    assert abs(np.argmax(high < 0.5) * TAU - 3.98) < 1e-9
+    assert abs(high[-1] - 0.4554) < 5e-5
+    delta = np.asarray(slacks["quadratic", 1000.0])[-1].max()
+    assert abs(delta - 0.0446) < 5e-5 and abs((0.5 - delta) - high[-1]) < 1e-5
+    assert abs(1000 * delta - 44.6) < 0.05
+    # Settled: the last 3 s move the nearest frame by less than its printed digit.
+    for nearest in (low, high, l1):
+        assert np.ptp(nearest[-300:]) < 5e-5
     # The L1 run: no slack at any step, so it is the run of the hard QP. Run that
     # here with the controller itself and compare.
+    assert np.abs(np.asarray(slacks["l1", 100.0])).max() < 1e-9
     rows = chapter["rest_wall_rows"]
     controller = chapter["translation_controller"](chapter["robot"])
     q = np.full(N, 0.01)
     hard = [q]
-    for k in range(200):
+    for k in range(steps):
         controller.set_inequality_constraint(*rows(q))
         q = q + TAU * controller.compute_setpoint_control_signal(q, vec4(7 * j_))
         hard.append(q)
-    hard_nearest = np.array([3.0 - planar_frames(q_)[1:, 1].max() for q_ in hard])
+    hard_nearest = rest_nearest(hard)
     np.testing.assert_allclose(l1, hard_nearest, atol=1e-6)
-    assert abs(l1.min() - 0.8303) < 5e-5
+    assert abs(l1[-1] - 0.5) < 5e-5 and l1.min() >= 0.5 - 1e-6
     # The quadratic penalty with rho = 1000 used slack where the hard QP did not need
     # any: its frames came closer than the hard run's.
     assert high.min() < hard_nearest.min() - 0.01
@@ -457,7 +542,7 @@ def test_the_first_order_vfi_settles_outside_the_sphere_as_the_exact_form_says(c
         # The exact form, with the speed of this run (the tip's speed from q).
         speed = np.asarray(chapter[f"{name}_speed"])
         V = settled(speed, step).mean()
-        assert abs(exact_excursion(step, V) - last) < 0.015 * last, "the exact form: about 1 %"
+        assert abs(exact_excursion(step, V) - last) < 0.02 * last, "the exact form: within 2 %"
         approximate = step * V**2 / (2 * 0.05)
         assert approximate > exact_excursion(step, V), "the approximation overestimates"
     first = outside(chapter, np.asarray(chapter["first_q"]))

@@ -1,4 +1,4 @@
-"""Property-based tests of the chapter's exercise checks (exercises 11 to 14),
+"""Property-based tests of the chapter's exercise checks (exercises 11 to 13 and 15),
 as tests/lesson/test_exercise_properties.py does for the lesson's.
 
 For each check, hypothesis generates equivalent forms of the reference
@@ -81,11 +81,17 @@ BAR_FORMS = {
 
 
 @CALLS
-@given(form=st.sampled_from(sorted(BAR_FORMS)), noise=st.floats(-1e-10, 1e-10),
+@given(form=st.sampled_from(sorted(BAR_FORMS)), noise=st.floats(-5e-7, 5e-7),
        dq=st.booleans())
 def test_bar_jacobian_accepts_every_form(form, noise, dq):
+    # noise: an error of a learner's numerics (float32, finite differences,
+    # typed digits), relative to the Jacobian's largest entry.
     source = dq_calls if dq else bar_jacobian
-    passes(diagnose_bar(lambda q: BAR_FORMS[form](np.ravel(source(q)) + noise)))
+
+    def answer(q):
+        J = np.ravel(source(q))
+        return BAR_FORMS[form](J + noise * np.abs(J).max())
+    passes(diagnose_bar(answer))
 
 
 def free_fraction(q):
@@ -170,10 +176,12 @@ RESIDUAL_FORMS = {
 
 
 @CALLS
-@given(form=st.sampled_from(sorted(RESIDUAL_FORMS)), noise=st.floats(-1e-10, 1e-10))
+@given(form=st.sampled_from(sorted(RESIDUAL_FORMS)), noise=st.floats(-5e-7, 5e-7))
 def test_residual_accepts_every_form(form, noise):
+    # noise: a learner's numerics, relative to the residual (at least 1).
     def answer(q, p, p_dot):
-        return RESIDUAL_FORMS[form](residual(q, p, p_dot) + noise, q, p, p_dot)
+        zeta = residual(q, p, p_dot)
+        return RESIDUAL_FORMS[form](zeta + noise * max(1.0, abs(zeta)), q, p, p_dot)
     passes(ex.diagnose_moving_ball_residual(answer, ROBOT, LINK))
 
 
@@ -224,7 +232,9 @@ def test_residual_rejects_every_mutation(name, factor, delta, link, boundary):
 
 # --- Exercise 13: one slack shared by every soft row ---------------------------------
 
-ROWS = 2 + 3   # hard rows, then soft rows, in every test problem
+#: The most rows (hard and soft) of a test problem: the problems have several
+#: sizes (exercise 13 asks for any), so each draw below is cut to a problem's.
+ROWS = max(len(w_hard) + len(w_soft) for _, _, _, w_hard, _, w_soft, _ in _slack_problems())
 CONTAINERS = {
     "arrays": lambda x: x,
     "lists": lambda x: x.tolist(),
@@ -233,20 +243,24 @@ CONTAINERS = {
 
 
 @PROFILE
-@given(order=st.permutations(range(ROWS)),
+@given(keys=st.lists(st.floats(0, 1), min_size=ROWS, max_size=ROWS, unique=True),
        factors=st.lists(st.floats(0.1, 10), min_size=ROWS, max_size=ROWS),
        repeated=st.lists(st.integers(0, ROWS - 1), max_size=2),
        objective=st.floats(0.1, 10), delta_row=st.booleans(), plus_delta=st.booleans(),
        container=st.sampled_from(sorted(CONTAINERS)))
-def test_slack_qp_accepts_every_equivalent_qp(order, factors, repeated, objective, delta_row,
+def test_slack_qp_accepts_every_equivalent_qp(keys, factors, repeated, objective, delta_row,
                                               plus_delta, container):
     def build(*data):
         H, f, A, b = shared_slack(*data)
+        rows, hard = len(b), len(data[3])
         if plus_delta:           # +delta: the same QP in -delta
             A = A.copy()
-            A[2:, -1] = 1.0
-        A, b = A[list(order)] * np.array(factors)[:, None], b[list(order)] * np.array(factors)
-        A, b = np.vstack([A, A[repeated]]), np.r_[b, b[repeated]]
+            A[hard:, -1] = 1.0
+        order = np.argsort(keys[:rows])             # the rows in another order
+        scale = np.array(factors[:rows])
+        A, b = A[order] * scale[:, None], b[order] * scale
+        again = [r % rows for r in repeated]        # a row or two repeated
+        A, b = np.vstack([A, A[again]]), np.r_[b, b[again]]
         if delta_row and not plus_delta:     # delta >= 0, which the optimum keeps anyway
             A, b = np.vstack([A, np.r_[np.zeros(len(f) - 1), -1.0]]), np.r_[b, 0.0]
         return tuple(CONTAINERS[container](np.asarray(x)) for x in
@@ -262,28 +276,32 @@ SLACK_MUTATIONS = ["a row dropped", "a row's sign", "a bound's sign", "a bound c
 
 @PROFILE
 @given(name=st.sampled_from(SLACK_MUTATIONS), row=st.integers(0, ROWS - 1),
-       hard=st.integers(0, 1), soft=st.integers(2, ROWS - 1), delta=perturbation(),
+       hard=st.integers(0, ROWS - 1), soft=st.integers(0, ROWS - 1), delta=perturbation(),
        factor=factor_away_from(1.0, 0.1).map(abs))
 def test_slack_qp_rejects_every_mutation(name, row, hard, soft, delta, factor):
+    # Each draw is cut to the problem's sizes; a mutation of a hard row leaves
+    # a problem without hard rows as it is (the others find it).
     def build(*data):
         H, f, A, b = (np.array(x, dtype=float) for x in shared_slack(*data))
         n = len(f) - 1
+        m_hard, m_soft = len(data[3]), len(data[5])
+        r, h, k = row % len(b), (hard % m_hard if m_hard else None), m_hard + soft % m_soft
         if name == "a row dropped":
-            A, b = np.delete(A, row, axis=0), np.delete(b, row)
+            A, b = np.delete(A, r, axis=0), np.delete(b, r)
         elif name == "a row's sign":
-            A[row] = -A[row]
+            A[r] = -A[r]
         elif name == "a bound's sign":
-            b[row] = -b[row]
+            b[r] = -b[r]
         elif name == "a bound changed":
-            b[row] += delta
+            b[r] += delta
         elif name == "a factor of 2 on a bound":
-            b[row] *= 2
+            b[r] *= 2
         elif name == "the penalty scaled":
             H[n, n] *= factor
-        elif name == "a slack on a hard row":
-            A[hard, n] = -1.0
+        elif name == "a slack on a hard row" and h is not None:
+            A[h, n] = -1.0
         elif name == "no slack on a soft row":
-            A[soft, n] = 0.0
+            A[k, n] = 0.0
         elif name == "f's sign":
             f = -f
         elif name == "H scaled alone":
@@ -293,7 +311,7 @@ def test_slack_qp_rejects_every_mutation(name, row, hard, soft, delta, factor):
         elif name == "delta's linear term":
             f[n] = delta
         elif name == "a cross term in H_aug":    # symmetric, H_aug still positive definite
-            H[row % n, n] = H[n, row % n] = min(0.9, 0.1 * factor) * np.sqrt(H[row % n, row % n] * H[n, n])
+            H[r % n, n] = H[n, r % n] = min(0.9, 0.1 * factor) * np.sqrt(H[r % n, r % n] * H[n, n])
         return H, f, A, b
     correct, message = ex.diagnose_slack_qp(build)
     assert not correct, f"a wrong QP passed ({name}): {message}"
@@ -301,7 +319,7 @@ def test_slack_qp_rejects_every_mutation(name, row, hard, soft, delta, factor):
     assert not leaked(message, *(part for ref in references for part in ref[:2])), message
 
 
-# --- Exercise 14: how far a sampled loop leaves a keep-in sphere --------------------
+# --- Exercise 15: how far a sampled loop leaves a keep-in sphere --------------------
 
 @st.composite
 def sphere_data(draw):

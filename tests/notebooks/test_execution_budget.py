@@ -30,7 +30,17 @@ CEILINGS = {
     # the chapter before it 5.42 s, this one 5.95 s (the lesson, unchanged in
     # its work, 6.79 s: this machine is slower than the one of the 5 s), so
     # the ceiling is the new count plus 15 %, and the budget is the bench's.
-    GOING_FURTHER: {"qp_solves": 8_400, "figures": 5},
+    # Issue 36: the rho runs settle (15 s each, 4500 solves for 600) and run
+    # (d) shows the slack on the joint limits (400): 11603 solves, the slack
+    # QP's blocks filled in place (np.block took half its time). Kernel CPU
+    # (the bench's run_fresh), the chapter and the lesson in turn, three
+    # each, on 2026-12-24 at a load average of 6.8: the chapter 2.24, 2.37,
+    # 2.39 s, the lesson 2.17, 2.17, 2.19 s; main's chapter, at a load of 4.7
+    # to 4.9, 1.67 to 1.76 s, the lesson then 2.03 to 2.07 s. The chapter went
+    # from 0.88 to 1.06 times the lesson, which took 4.3 s on the machine of
+    # the 5 s: about 4.6 s there. Not a quiet machine: `make bench-check` on
+    # one decides.
+    GOING_FURTHER: {"qp_solves": 13_350, "figures": 5},
 }
 
 
