@@ -163,6 +163,18 @@ def test_every_ending_claim_is_in_the_prose_in_its_own_words():
         assert f"test_{name}" in globals(), f"no test for the claim {name}"
     for (cell_id, words), _ in NOT_ENDINGS.items():
         assert words in normalized(found[cell_id].source), (cell_id, words)
+    # And every test of a longer run checks a registered claim.
+    extended = {name.removeprefix("test_") for name in globals() if name.startswith("test_")}
+    assert extended - STRUCTURAL == set(ENDINGS), extended - STRUCTURAL ^ set(ENDINGS)
+
+
+#: The tests of this module that check the registries themselves, or the
+#: perturbed runs, rather than one claim on a longer run.
+STRUCTURAL = {"every_start_is_where_the_registry_says",
+              "every_printed_number_holds_when_the_starts_move_by_1e_9",
+              "the_prose_calls_every_sensitive_number_sensitive",
+              "every_ending_claim_is_in_the_prose_in_its_own_words",
+              "every_sentence_on_how_a_run_ends_is_registered"}
 
 
 def sentences(text):
