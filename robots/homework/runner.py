@@ -61,6 +61,8 @@ def apply_limits(limits):
     resource.setrlimit(resource.RLIMIT_FSIZE, (limits["file_size"], limits["file_size"]))
     resource.setrlimit(resource.RLIMIT_NPROC, (limits["processes"], limits["processes"]))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    # No POSIX message queue: it would outlive the run, out of every folder.
+    resource.setrlimit(resource.RLIMIT_MSGQUEUE, (0, 0))
     # No set-uid program may raise a privilege again (bwrap sets this too;
     # as an unprivileged user without bwrap only this does): a root process
     # started from the run would outlive the kill of the run's uid.
@@ -87,6 +89,8 @@ def limit_of(error):
         return "memory"
     if isinstance(error, OSError) and error.errno == errno.EFBIG:
         return "file_size"
+    if isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT):
+        return "disk"        # the sandbox's /tmp is the disk budget
     if isinstance(error, OSError) and error.errno == errno.EAGAIN:
         return "processes"
     return None

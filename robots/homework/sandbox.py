@@ -9,7 +9,8 @@ uses the strongest of these isolations (``Sandbox.mode``, and
     in which only ``/usr``, the Python interpreter, the homework's packages
     (see below), a read-only fresh copy of the submission at
     ``/submission`` and the runner at ``/grader`` exist; a private ``/tmp``
-    of limited size, a private ``/proc`` and a minimal ``/dev``; no network.
+    of the disk budget's size, the only place it can write; a private
+    ``/proc`` and a minimal, read-only ``/dev`` (no ``/dev/shm``); no network.
     As root the runner then becomes a fresh unprivileged uid of its own, one
     per run (root's processes escape RLIMIT_NPROC); as another user bwrap
     adds a user namespace.
@@ -24,24 +25,33 @@ uses the strongest of these isolations (``Sandbox.mode``, and
     Gradescope): the runner runs as a fresh unprivileged uid and gid, no
     supplementary groups, from a private folder of its own (the submission's
     copy readable, not writable, by it); the grader's files and the results
-    are out of its reach by ownership and mode. Every process of that uid is
-    killed after the run (``kill(-1)`` as that uid, then checked), its files
-    in the shared temporary folders removed, and only then is anything read.
-    Not isolated: the network, and whatever on the machine is readable by
-    every user.
+    are out of its reach by ownership and mode. Every place on the machine
+    every user may write to (found by a search, :func:`writable_places`)
+    is closed to that uid while it runs (an ACL entry); what it writes in
+    its own folder is watched and the run stopped at the disk budget
+    (:class:`Budget`). Every process of that uid is killed after the run
+    (``kill(-1)`` as that uid, then checked), everything it owns in those
+    places and its System V IPC objects removed, and only then is anything
+    read. Not isolated: the network, and whatever on the machine is
+    readable by every user (the class folder and the reports must not be:
+    :func:`open_folders_problem`).
 ``none``
     ``--no-sandbox`` only, asked for explicitly and warned about in every
     report: a plain subprocess in its own session, the same limits.
 
 In every mode the runner sets the limits (memory, CPU time, file size,
-processes) on itself before it imports anything of the submission; output
-goes to files capped by the file-size limit; every wait has a timeout.
+processes, no POSIX message queue) on itself before it imports anything of
+the submission; output goes to files capped by the file-size limit; every
+wait has a timeout. What a run may write in all is the disk budget
+(``Limits.disk``), in both bubblewrap modes and as an unprivileged user.
 
 The submission sees only the homework's packages (``manifest.PACKAGES`` and
 what they need), the ones the Gradescope bundle installs: its Python is a
 view of the grader's environment (:func:`python_view`), a virtual
 environment whose site-packages holds those distributions only (in bwrap
-the rest of the environment is not even mounted).
+the rest of the environment is not even mounted). Where the run's uid could
+not read a part of the grader's Python where it is (a checkout in a private
+home, ``chmod -R o=``), the view holds a copy of it.
 
 ``Sandbox.run`` takes ``pass_fds`` (pipe ends the runner inherits, same
 numbers, in every mode) and ``talk`` (called in the grader's process right
@@ -49,18 +59,27 @@ after the runner started, while the time limit is enforced; the caller
 closes its copies of the runner's ends, e.g. first thing in ``talk``).
 """
 import atexit
+import contextlib
+import ctypes
+import errno
+import fcntl
+import functools
 import importlib.metadata
 import json
 import os
 import re
+import select
+import shlex
 import shutil
 import signal
+import stat
+import struct
 import subprocess
 import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import count
 from pathlib import Path
 
@@ -82,9 +101,6 @@ NO_SANDBOX_WARNING = (
 
 #: Where things are inside the sandbox (PYTHON: the view of the grader's Python).
 SUBMISSION, GRADER, TMP, PYTHON = "/submission", "/grader", "/tmp", "/python"
-#: The temporary folders every user may write to: a run's files there are
-#: removed after it, in the modes without a mount namespace.
-SHARED_TMP = ("/tmp", "/var/tmp", "/dev/shm")
 #: The first of the unprivileged uids the runs take as root, one per run.
 UID_BASE = 2_000_000_000
 
@@ -96,7 +112,8 @@ class Limits:
     memory: int = 1 << 30        #: address space of each process [bytes]
     processes: int = 8           #: processes and threads at the same time
     file_size: int = 16 << 20    #: any file written, the output included [bytes]
-    tmp_size: int = 64 << 20     #: the private /tmp [bytes]
+    disk: int = 64 << 20         #: all the run writes: its /tmp, its folders [bytes]
+    files: int = 10_000          #: files and folders it may have at a time
 
     def words(self, which, cpu=None):
         """The limit ``which`` in human words (``cpu``: the CPU-time limit [s])."""
@@ -106,6 +123,10 @@ class Limits:
             return f"the process limit ({self.processes} processes and threads at a time)"
         if which == "file_size":
             return f"the file-size limit ({self.file_size / 2 ** 20:g} MiB a file, output included)"
+        if which == "disk":
+            return f"the disk budget ({self.disk / 2 ** 20:g} MiB written in all, its files together)"
+        if which == "files":
+            return f"the file-count budget ({self.files} files and folders in all)"
         return f"the CPU-time limit ({cpu:g} s)"
 
 
@@ -113,8 +134,6 @@ class Limits:
 class Outcome:
     """What one run left behind."""
 
-    records: list = field(default_factory=list)   #: the record's JSON lines, parsed
-    malformed: int = 0                             #: lines of the record that were not JSON
     stdout: str = ""
     stderr: str = ""
     output_cut: bool = False     #: stdout or stderr reached the file-size limit
@@ -126,6 +145,8 @@ class Outcome:
     leftover: int = 0            #: processes found after the run (and killed)
     processes_at_end: int = 0    #: the run's processes when the time limit stopped it
     start_error: str = None      #: why the run could not start at all
+    stopped_at: str = None       #: the budget that stopped it ("disk", "files"), if one did
+    written: int = 0             #: what it had written at the Budget's last look [bytes]
     started: float = None        #: when it started (seconds since the epoch)
 
 
@@ -193,68 +214,202 @@ def site_entries(names):
 
 @dataclass(frozen=True)
 class PythonView:
-    """A virtual environment of symbolic links: the interpreter, and in its
-    site-packages only the homework's packages (``manifest.PACKAGES``)."""
+    """A virtual environment that holds, in its site-packages, only the
+    homework's packages (``manifest.PACKAGES``): links to the grader's own
+    files, or copies of those the run's user could not read (see
+    :func:`python_view`)."""
 
     folder: Path        #: the view (pyvenv.cfg, bin/python, lib/pythonX.Y/site-packages)
     executable: Path    #: the interpreter bin/python points to
     prefix: Path        #: that interpreter's installation (its standard library)
     entries: tuple      #: the real site-packages entries the view links to
+    copied: tuple = ()  #: the names of the entries copied into the view instead
+    environment: tuple = ()   #: (name, value) the run's environment needs for it
+    copied_bytes: int = 0     #: what was copied [bytes]
+    linked_bytes: int = 0     #: what was hard-linked instead (no data copied) [bytes]
+    seconds: float = 0.0      #: what making the view took [s]
 
+
+#: Who runs the view: the grader's own user ("own"), a fresh uid inside
+#: bubblewrap, which mounts each of the view's folders where it belongs
+#: ("files": every file must be readable by every user), or a fresh uid
+#: with no mount of its own ("reach": every file readable by every user and
+#: every folder above it passable).
+VIEW_NEEDS = ("own", "files", "reach")
+
+#: What a run never needs of an interpreter's standard library: left out
+#: of its copy (the test suite alone is 123 MB of pyenv's 3.11).
+UNNEEDED = ("site-packages", "dist-packages", "test", "idlelib", "tkinter", "turtledemo",
+            "ensurepip", "lib2to3", "__phello__")
 
 _views, _views_lock = {}, threading.Lock()
 
 
-def python_view(executable=None):
-    """The view on ``executable`` (default: the grader's base interpreter),
-    made once per grader process, readable by every user."""
-    executable = Path(executable or getattr(sys, "_base_executable", sys.executable))
+def python_view(need="own"):
+    """The view on the grader's base interpreter that a run of ``need``
+    (see VIEW_NEEDS) can use, made once per grader process: where the run's
+    user could not read a part of the grader's Python (a checkout under a
+    0700 home, ``chmod -R o=``, pyenv under root's home), that part is
+    copied (hard links where the file itself is readable) into a folder
+    every user may read. Raises SandboxError if that cannot be done."""
+    if need not in VIEW_NEEDS:
+        raise ValueError(f"need is one of {VIEW_NEEDS}, not {need!r}")
+    executable = Path(getattr(sys, "_base_executable", sys.executable))
     with _views_lock:
-        if executable not in _views:
-            _views[executable] = _make_view(executable)
-        return _views[executable]
+        if (executable, need) not in _views:
+            _views[executable, need] = _make_view(executable, need)
+        return _views[executable, need]
 
 
-def _make_view(executable):
-    folder = Path(tempfile.mkdtemp(prefix="dq8-python-"))
-    atexit.register(shutil.rmtree, folder, True)
-    version = f"{sys.version_info.major}.{sys.version_info.minor}"
-    site = folder / "lib" / f"python{version}" / "site-packages"
-    site.mkdir(parents=True)
-    (folder / "bin").mkdir()
-    (folder / "bin" / "python").symlink_to(executable)
-    (folder / "pyvenv.cfg").write_text(
-        f"home = {executable.parent}\ninclude-system-site-packages = false\n"
-        f"version = {version}\n")
-    entries = tuple(site_entries(manifest.PACKAGES))
-    for entry in entries:
-        (site / entry.name).symlink_to(entry)
-    for path in (folder, *folder.rglob("*")):
-        if path.is_dir() and not path.is_symlink():
-            path.chmod(0o755)
-    return PythonView(folder, executable, executable.resolve().parent.parent, entries)
-
-
-def reachable_by_all(path):
-    """Whether every user may reach ``path`` (x on each folder above) and read it."""
-    path = Path(path).resolve()
+def passable_by_all(path):
+    """Whether every user may pass through each folder above ``path``."""
     try:
-        if any(not parent.stat().st_mode & 0o001 for parent in path.parents):
-            return False
-        return bool(path.stat().st_mode & 0o004)
+        return all(parent.stat().st_mode & 0o001 for parent in Path(path).parents)
     except OSError:
         return False
 
 
-def interpreter_for_all():
-    """An interpreter of the grader's Python version that any uid can run:
-    the grader's own if every user can reach it, else the system's."""
-    own = Path(getattr(sys, "_base_executable", sys.executable))
-    system = Path(f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}")
-    for candidate in (own, system):
-        if reachable_by_all(candidate):
-            return candidate
-    return own     # the probe then says why it cannot run
+def readable_by_all(path):
+    """Whether every user may read ``path`` and, if it is a folder, all that
+    is in it (links followed, as a run follows them)."""
+    def readable(item, folder):
+        try:
+            mode = os.stat(item).st_mode
+        except OSError:
+            return False
+        wanted = 0o005 if folder else 0o004
+        return mode & wanted == wanted
+
+    path = Path(path)
+    if not readable(path, path.is_dir()):
+        return False
+    if path.is_dir():
+        for top, folders, files in os.walk(path):
+            for name in folders:
+                if not readable(os.path.join(top, name), True):
+                    return False
+            for name in files:
+                if not readable(os.path.join(top, name), False):
+                    return False
+    return True
+
+
+def usable(path, need):
+    """Whether a run of ``need`` can use ``path`` where it is."""
+    if need == "own" or Path(path).is_relative_to("/usr"):
+        return True
+    return readable_by_all(path) and (need == "files" or passable_by_all(path))
+
+
+def installation(executable):
+    """(prefix, the parts of the interpreter's installation a run needs):
+    the interpreter, its shared library, its standard library (without
+    UNNEEDED)."""
+    real = executable.resolve()
+    prefix = real.parent.parent
+    version = f"python{sys.version_info.major}.{sys.version_info.minor}"
+    stdlib = prefix / "lib" / version
+    if not (stdlib / "os.py").is_file():
+        raise SandboxError(f"the grader's Python ({real}) has no standard library at "
+                           f"{stdlib}: use a Python installed in the usual layout")
+    parts = [real, *sorted((prefix / "lib").glob(f"libpython{sys.version_info.major}*.so*"))]
+    parts += [path for path in sorted(stdlib.iterdir())
+              if path.name not in UNNEEDED and not path.name.startswith("config-")]
+    return prefix, parts
+
+
+class Copier:
+    """Copies files into the view, a hard link for a file every user may
+    read already (no data copied; where it cannot be made, a copy), else a
+    copy readable by every user (never a change to the grader's own files)."""
+
+    def __init__(self):
+        self.copied = self.linked = 0
+
+    def __call__(self, source, destination):
+        info = os.stat(source)
+        if info.st_mode & 0o004:
+            try:
+                os.link(source, destination)
+                self.linked += info.st_size
+                return destination
+            except OSError:
+                pass      # another file system, or links refused: copy it
+        self.copied += info.st_size
+        shutil.copyfile(source, destination)
+        os.chmod(destination, 0o755 if info.st_mode & 0o111 else 0o644)
+        return destination
+
+    def place(self, source, destination):
+        """``source`` (a file or a folder) at ``destination``."""
+        destination.parent.mkdir(parents=True, exist_ok=True)
+        if source.is_dir():
+            shutil.copytree(source, destination, symlinks=True, copy_function=self)
+        else:
+            self(source, destination)
+
+
+def _make_view(executable, need):
+    started = time.monotonic()
+    folder = Path(tempfile.mkdtemp(prefix="dq8-python-"))
+    atexit.register(shutil.rmtree, folder, True)
+    folder.chmod(0o755)
+    if need == "reach" and not passable_by_all(folder / "bin"):
+        raise SandboxError(
+            f"the grader cannot prepare a Python every user can read: the temporary "
+            f"folder {folder.parent} is closed to other users; run the grader with "
+            f"TMPDIR set to a folder every user may pass through (e.g. TMPDIR=/var/tmp)")
+    version = f"{sys.version_info.major}.{sys.version_info.minor}"
+    site = folder / "lib" / f"python{version}" / "site-packages"
+    site.mkdir(parents=True)
+    (folder / "bin").mkdir()
+    copier, environment = Copier(), ()
+    prefix, parts = installation(executable)
+    if not all(usable(part, need) for part in parts):
+        # The interpreter's installation, copied: its shared library is found
+        # by the path built into the interpreter unless LD_LIBRARY_PATH says.
+        base = folder / "base"
+        for part in parts:
+            copier.place(part, base / part.relative_to(prefix))
+        executable, prefix = base / executable.resolve().relative_to(prefix), base
+        environment = (("LD_LIBRARY_PATH", str(base / "lib")),)
+    (folder / "bin" / "python").symlink_to(executable)
+    (folder / "pyvenv.cfg").write_text(
+        f"home = {executable.parent}\ninclude-system-site-packages = false\n"
+        f"version = {version}\n")
+    entries, copied = [], []
+    for entry in site_entries(manifest.PACKAGES):
+        if usable(entry, need):
+            (site / entry.name).symlink_to(entry)
+            entries.append(entry)
+        else:
+            copier.place(entry, site / entry.name)
+            copied.append(entry.name)
+    for path in (folder, *folder.rglob("*")):
+        if path.is_dir() and not path.is_symlink():
+            path.chmod(0o755)
+    return PythonView(folder, executable, executable.resolve().parent.parent, tuple(entries),
+                      tuple(copied), environment, copier.copied, copier.linked,
+                      time.monotonic() - started)
+
+
+def grader_files():
+    """(runner.py, manifest.py) where every user may read them, as a run in
+    bubblewrap does after it became its fresh uid: the grader's own, or
+    copies (made once per grader process) if the checkout is closed."""
+    with _views_lock:
+        if "grader" not in _views:
+            if all(readable_by_all(path) for path in (RUNNER, MANIFEST)):
+                _views["grader"] = RUNNER, MANIFEST
+            else:
+                folder = Path(tempfile.mkdtemp(prefix="dq8-grader-"))
+                atexit.register(shutil.rmtree, folder, True)
+                folder.chmod(0o755)
+                for source in (RUNNER, MANIFEST):
+                    shutil.copyfile(source, folder / source.name)
+                    (folder / source.name).chmod(0o644)
+                _views["grader"] = folder / RUNNER.name, folder / MANIFEST.name
+        return _views["grader"]
 
 
 def python_roots(view=None):
@@ -327,14 +482,16 @@ def bwrap_command(limits, view, files, info_fd, status_fd, user_namespace, progr
     if user_namespace:
         command += ["--unshare-user", "--disable-userns"]
     command += system_binds()
-    command += ["--proc", "/proc", "--dev", "/dev",
-                "--perms", "1777", "--size", str(limits.tmp_size), "--tmpfs", TMP]
+    # /dev read-only: its /dev/shm would be a second place to write, in RAM
+    # and beyond the disk budget (the devices themselves still work).
+    command += ["--proc", "/proc", "--dev", "/dev", "--remount-ro", "/dev",
+                "--perms", "1777", "--size", str(limits.disk), "--tmpfs", TMP]
     command += python_binds(view)
     command += folders_for(files)
     for destination, source in files.items():
         command += ["--ro-bind", str(source), destination]
     command += ["--chdir", TMP, "--clearenv"]
-    for name, value in ENVIRONMENT.items():
+    for name, value in dict(ENVIRONMENT, **dict(view.environment)).items():
         command += ["--setenv", name, value]
     if info_fd is not None:
         command += ["--info-fd", str(info_fd), "--json-status-fd", str(status_fd)]
@@ -370,6 +527,15 @@ class Isolation:
     as_uid: bool = False       #: the run is started as a fresh uid (not made one inside)
     tried: tuple = ()          #: the stronger modes that failed here, and why
 
+    @property
+    def need(self):
+        """What the runs' Python must allow (see VIEW_NEEDS)."""
+        if self.as_uid:
+            return "reach"
+        if self.mode == "bubblewrap" and os.geteuid() == 0:
+            return "files"      # the runner becomes a fresh uid inside
+        return "own"
+
 
 NO_SANDBOX = Isolation("none", DESCRIPTIONS["none"])
 
@@ -390,7 +556,19 @@ def probe():
     return None if isolation.mode != "none" else isolation.description
 
 
-_PROBE_CODE = "import numpy, os\nif {uid}:\n    os.setgroups([]); os.setgid({uid}); os.setuid({uid})\n"
+#: What a probe runs: as the runs do, it becomes the run's uid first, then
+#: uses numpy (a folder it cannot read would import as an empty namespace).
+_PROBE_CODE = ("import os\nif {uid}:\n    os.setgroups([]); os.setgid({uid}); os.setuid({uid})\n"
+               "import numpy\nnumpy.zeros(1)\n")
+
+
+def _chosen(mode, tried, as_uid=False, description=None):
+    """The isolation ``mode``, its sentence saying why no stronger one (never
+    a silent fall-back)."""
+    description = description or DESCRIPTIONS[mode]
+    if tried:
+        description += " (stronger isolation failed here: " + "; ".join(tried) + ")"
+    return Isolation(mode, description, as_uid, tuple(tried))
 
 
 def _detect():
@@ -415,13 +593,12 @@ def _detect():
                 ", bwrap itself started as a fresh unprivileged uid for each run" if as_uid
                 else "; the process limit holds only if the container's root is an "
                      "unprivileged user of the host")
-            return Isolation("bubblewrap-rootless", description, as_uid, tuple(tried))
+            return _chosen("bubblewrap-rootless", tried, as_uid, description)
         tried.append(f"bubblewrap in a user namespace: {why}")
     if root:
         why = _probe_uid()
         if why is None:
-            return Isolation("unprivileged-user", DESCRIPTIONS["unprivileged-user"], True,
-                             tuple(tried))
+            return _chosen("unprivileged-user", tried, as_uid=True)
         tried.append(f"a fresh unprivileged user: {why}")
     else:
         tried.append("not root, so it cannot run submissions as a user of their own")
@@ -439,7 +616,10 @@ def _as_uid(uid):
 
 
 def _probe_bwrap(user_namespace, drop=False, as_uid=False):
-    view = python_view(interpreter_for_all() if as_uid else None)
+    try:
+        view = python_view("reach" if as_uid else "files" if drop else "own")
+    except SandboxError as error:
+        return str(error)
     uid = fresh_uid()
     code = _PROBE_CODE.format(uid=uid if drop else 0)
     command = bwrap_command(Limits(), view, {}, None, None, user_namespace, ["-c", code])
@@ -457,14 +637,20 @@ def _probe_bwrap(user_namespace, drop=False, as_uid=False):
 def _probe_uid():
     """None if a fresh uid can run the submission's Python here, else why not."""
     try:
-        view = python_view(interpreter_for_all())
+        view = python_view("reach")
         result = subprocess.run([str(view.folder / "bin" / "python"), "-I", "-c",
-                                 "import numpy"], capture_output=True, text=True,
+                                 _PROBE_CODE.format(uid=0)], capture_output=True, text=True,
                                 timeout=60, stdin=subprocess.DEVNULL, cwd="/",
-                                env={"PATH": "/usr/bin:/bin"}, **_as_uid(fresh_uid()))
+                                env={"PATH": "/usr/bin:/bin", **dict(view.environment)},
+                                **_as_uid(fresh_uid()))
+    except SandboxError as error:
+        return str(error)
     except OSError as error:
+        if error.filename == str(view.folder / "bin" / "python"):
+            return (f"another uid cannot start the runs' Python {error.filename} "
+                    f"({error.strerror})")
         return f"it cannot start a process as another uid ({error.strerror})"
-    except (subprocess.SubprocessError, SandboxError) as error:
+    except subprocess.SubprocessError as error:
         return f"it did not run ({error})"
     if result.returncode != 0:
         return f"its Python did not start as another uid ({_last_line(result)})"
@@ -559,11 +745,368 @@ def kill_uid(uid, grace=5.0):
     return left
 
 
-def remove_files_of(uid, places=SHARED_TMP):
-    """Remove what ``uid`` left in the folders every user may write to."""
-    for place in places:
+# ------------------------------------------------ where a run could write --
+# Without a mount namespace of its own, a run as a fresh uid could write
+# wherever every user may: its own folder, each folder writable by all
+# (/tmp, /var/tmp, /dev/shm, /run/lock, whatever this machine has), each
+# file writable by all; and the System V IPC objects it makes outlive it.
+# So for such a run the grader finds those places (writable_places), closes
+# them to its uid while it runs (closed_to), stops it when what it has
+# written in all reaches the disk budget (Budget), and afterwards removes
+# everything the uid owns (remove_all_of).
+
+#: Never searched for writable places: the kernel's views (no run can make
+#: a file there).
+NOT_SEARCHED = ("/proc", "/sys")
+
+_places, _places_lock = {}, threading.Lock()
+
+
+def _search(top, folders, files):
+    """Add to ``folders`` and ``files`` what under ``top`` every user may
+    write to and reach (a folder no other user may pass through is not
+    opened: nothing below it is within their reach)."""
+    stack = [top]
+    while stack:
         try:
-            entries = list(os.scandir(place))
+            listing = os.scandir(stack.pop())
+        except OSError:
+            continue
+        with listing:
+            for entry in listing:
+                try:
+                    info = entry.stat(follow_symlinks=False)
+                except OSError:
+                    continue
+                if stat.S_ISDIR(info.st_mode):
+                    if entry.path in NOT_SEARCHED or not info.st_mode & 0o001:
+                        continue
+                    if info.st_mode & 0o002:
+                        folders.append(entry.path)
+                    stack.append(entry.path)
+                elif stat.S_ISREG(info.st_mode) and info.st_mode & 0o002:
+                    files.append(entry.path)
+
+
+def writable_places():
+    """(folders, files) that a fresh uid may write to on this machine: the
+    folders it may make files in, the regular files it may write. The whole
+    tree is searched once per grader process (1.2 s for 313,000 entries
+    here); inside the folders found, again before every run, for one made
+    since."""
+    with _places_lock:
+        if "found" not in _places:
+            folders, files = [], []
+            _search("/", folders, files)
+            _places["found"] = (tuple(folders), tuple(files))
+        folders, files = _places["found"]
+    more_folders, more_files = [], []
+    for folder in folders:
+        _search(folder, more_folders, more_files)
+    return (sorted(path for path in {*folders, *more_folders} if os.path.isdir(path)),
+            sorted(path for path in {*files, *more_files} if os.path.isfile(path)))
+
+
+# A place is closed to one uid by an entry of its access ACL (POSIX.1e, the
+# kernel's xattr format: a version, then (tag, permissions, id) entries,
+# sorted): the uid may pass through a folder (its own folder may be below)
+# and nothing else. The entry of another user, or of the owner, is kept.
+ACL = "system.posix_acl_access"
+_USER_OBJ, _USER, _GROUP_OBJ, _GROUP, _MASK, _OTHER = 0x01, 0x02, 0x04, 0x08, 0x10, 0x20
+_NO_ID = 0xFFFFFFFF
+
+
+def _acl(path):
+    """The access ACL of ``path``: {(tag, id): permissions}."""
+    try:
+        data = os.getxattr(path, ACL, follow_symlinks=False)
+    except OSError as error:
+        if error.errno != errno.ENODATA:
+            raise
+        mode = os.lstat(path).st_mode
+        return {(_USER_OBJ, _NO_ID): mode >> 6 & 7, (_GROUP_OBJ, _NO_ID): mode >> 3 & 7,
+                (_OTHER, _NO_ID): mode & 7}
+    return {(tag, ident): permissions
+            for tag, permissions, ident in struct.iter_unpack("<HHI", data[4:])}
+
+
+def acl_users(path):
+    """The uids named in the access ACL of ``path`` (the runs it is closed to)."""
+    try:
+        return {ident for tag, ident in _acl(path) if tag == _USER}
+    except OSError:
+        return set()
+
+
+def _set_acl(path, entries):
+    """Write ``entries``; with no entry for a named user or group left (and
+    no mask other than the group's), none at all: the mode alone, as before."""
+    named = any(tag in (_USER, _GROUP) for tag, _ in entries)
+    group = entries[(_GROUP_OBJ, _NO_ID)]
+    if not named and entries.get((_MASK, _NO_ID), group) == group:
+        try:
+            os.removexattr(path, ACL, follow_symlinks=False)
+        except OSError as error:
+            if error.errno != errno.ENODATA:
+                raise
+        return
+    # The mask is the group's own permissions: the mode does not change.
+    entries.setdefault((_MASK, _NO_ID), group)
+    data = struct.pack("<I", 2) + b"".join(
+        struct.pack("<HHI", tag, permissions, ident)
+        for (tag, ident), permissions in sorted(entries.items()))
+    os.setxattr(path, ACL, data, follow_symlinks=False)
+
+
+@contextlib.contextmanager
+def _acl_lock():
+    """One change of an ACL at a time, in every grader process on the
+    machine (they change the same places' ACLs): a lock on /, which
+    nothing else locks."""
+    fd = os.open("/", os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def closed_to(uid, places):
+    """Each of ``places`` closed to ``uid`` while the block runs; yields
+    those that could not be (a file system without ACLs), which the run's
+    Budget then watches."""
+    closed, left_open = [], []
+    with _acl_lock():
+        for place in places:
+            try:
+                entries = _acl(place)
+                entries[(_USER, uid)] = 0o1 if os.path.isdir(place) else 0
+                _set_acl(place, entries)
+                closed.append(place)
+            except OSError:
+                left_open.append(place)
+    try:
+        yield left_open
+    finally:
+        with _acl_lock():
+            for place in closed:
+                try:
+                    entries = _acl(place)
+                    entries.pop((_USER, uid), None)
+                    _set_acl(place, entries)
+                except OSError:
+                    pass     # it was removed meanwhile
+
+
+#: The System V IPC objects a run can make (they outlive it): the file of
+#: each kind in /proc/sysvipc, its id column, and its size column.
+IPC_KINDS = {"shm": ("shmid", "size"), "msg": ("msqid", "cbytes"), "sem": ("semid", None)}
+
+
+def ipc_of(uid):
+    """[(kind, id, bytes)] of the System V IPC objects ``uid`` made or owns."""
+    found = []
+    for kind, (id_column, size_column) in IPC_KINDS.items():
+        try:
+            lines = Path(f"/proc/sysvipc/{kind}").read_text().splitlines()
+        except OSError:
+            continue
+        names = lines[0].split() if lines else []
+        for line in lines[1:]:
+            row = dict(zip(names, line.split()))
+            if str(uid) in (row.get("uid"), row.get("cuid")):
+                found.append((kind, int(row[id_column]),
+                              int(row[size_column]) if size_column else 0))
+    return found
+
+
+#: ipcrm's option for each kind of object.
+IPCRM = {"shm": "-m", "msg": "-q", "sem": "-s"}
+
+
+def remove_ipc_of(uid):
+    """Remove the System V IPC objects of ``uid`` (:func:`ipc_of`). As that
+    uid, as kill_uid does: its owner or maker may always remove an object,
+    root only with CAP_SYS_ADMIN, which Docker does not give."""
+    found = ipc_of(uid)
+    if not found:
+        return
+    command = ["ipcrm"]
+    for kind, ident, _ in found:
+        command += [IPCRM[kind], str(ident)]
+    try:
+        subprocess.run(command, cwd="/", env={"PATH": "/usr/bin:/bin"},
+                       stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL, timeout=10, **_as_uid(uid))
+    except (OSError, subprocess.SubprocessError):
+        pass     # a test of what is left shows it (tests/homework/test_sandbox.py)
+
+
+def _tree(path, add, folder_seen=None):
+    """``add(stat)`` for everything below ``path`` (links not followed);
+    ``folder_seen(path)`` for ``path`` and each folder below it."""
+    stack = [path]
+    while stack:
+        folder = stack.pop()
+        if folder_seen is not None:
+            folder_seen(folder)
+        try:
+            listing = os.scandir(folder)
+        except OSError:
+            continue
+        with listing:
+            for entry in listing:
+                try:
+                    info = entry.stat(follow_symlinks=False)
+                except OSError:
+                    continue
+                add(info)
+                if stat.S_ISDIR(info.st_mode):
+                    stack.append(entry.path)
+
+
+def written_by(uid, folders, places=(), open_files=True, folder_seen=None):
+    """(bytes, files) that ``uid`` holds: everything in ``folders`` (its own),
+    what it owns in ``places`` (folders writable by all), its System V IPC
+    objects and, with ``open_files``, the files its processes hold open that
+    no folder shows (removed, or memfd). A file counts its size or the disk
+    it takes, whichever is more. ``folder_seen``: called with each folder
+    looked into."""
+    seen, total = set(), [0, 0]
+
+    def add(info):
+        if (info.st_dev, info.st_ino) not in seen:
+            seen.add((info.st_dev, info.st_ino))
+            total[0] += max(info.st_size, info.st_blocks * 512)
+            total[1] += 1
+
+    for folder in folders:
+        _tree(folder, add, folder_seen)
+    for place in places:
+        if folder_seen is not None:
+            folder_seen(place)
+        try:
+            listing = list(os.scandir(place))
+        except OSError:
+            continue
+        for entry in listing:
+            try:
+                info = entry.stat(follow_symlinks=False)
+            except OSError:
+                continue
+            if info.st_uid == uid:
+                add(info)
+                if stat.S_ISDIR(info.st_mode):
+                    _tree(entry.path, add, folder_seen)
+    for pid in processes_in(uid=uid) if open_files else ():
+        try:
+            descriptors = os.listdir(f"/proc/{pid}/fd")
+        except OSError:
+            continue
+        for fd in descriptors:
+            try:
+                info = os.stat(f"/proc/{pid}/fd/{fd}")
+            except OSError:
+                continue
+            if stat.S_ISREG(info.st_mode) and (info.st_nlink == 0 or info.st_uid == uid):
+                add(info)
+    for _, _, size in ipc_of(uid):
+        total[0] += size
+        total[1] += 1
+    return total[0], total[1]
+
+
+class Writes:
+    """inotify(7) on folders: a descriptor that becomes readable when
+    something in them is written, made, or moved in (nothing is read of
+    the events: they only wake the Budget)."""
+
+    MASK = 0x002 | 0x080 | 0x100     # IN_MODIFY, IN_MOVED_TO, IN_CREATE
+
+    def __init__(self):
+        self._libc = ctypes.CDLL(None, use_errno=True)
+        self.fd = self._libc.inotify_init1(os.O_NONBLOCK | os.O_CLOEXEC)
+        if self.fd < 0:
+            raise OSError(ctypes.get_errno(), "inotify_init1 failed")
+
+    def watch(self, folder):
+        # Watching a folder again is cheap and harmless; past the machine's
+        # number of watches it fails, and the Budget's regular look remains.
+        self._libc.inotify_add_watch(self.fd, os.fsencode(folder), self.MASK)
+
+    def drain(self):
+        try:
+            while os.read(self.fd, 1 << 16):
+                pass
+        except BlockingIOError:
+            pass
+
+    def close(self):
+        os.close(self.fd)
+
+
+class Budget:
+    """Watches what a run as ``uid`` has written in all (:func:`written_by`)
+    and calls ``stop("disk")`` (or ``stop("files")``) once it reaches
+    ``limits.disk`` (``limits.files``). It looks at once when something is
+    written in the run's folders (:class:`Writes`), and every ``interval``
+    seconds in any case, then also at the files its processes hold open
+    (a look at every process on the machine). How far past the budget a
+    run gets before it is stopped depends on how fast it writes: measured
+    in tests/homework/test_sandbox.py."""
+
+    def __init__(self, uid, folders, places, limits, stop, interval=0.1):
+        self.uid, self.folders, self.places = uid, folders, places
+        self.limits, self.stop, self.interval = limits, stop, interval
+        self.written = 0
+        self._wake, self._woken = os.pipe()
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+
+    def start(self):
+        self._thread.start()
+
+    def end(self):
+        os.write(self._woken, b"x")
+        self._thread.join()
+        os.close(self._wake)
+        os.close(self._woken)
+
+    def _watch(self):
+        try:
+            writes = Writes()
+        except OSError:
+            writes = None     # no inotify here: only the regular look
+        listen = [self._wake] + ([writes.fd] if writes else [])
+        last_full = time.monotonic()
+        try:
+            while True:
+                # A look first (it also sets the watches on the folders)...
+                if writes is not None:
+                    writes.drain()
+                full = time.monotonic() - last_full >= self.interval
+                if full:
+                    last_full = time.monotonic()
+                self.written, files = written_by(
+                    self.uid, self.folders, self.places, open_files=full,
+                    folder_seen=writes.watch if writes else None)
+                if self.written >= self.limits.disk or files >= self.limits.files:
+                    self.stop("disk" if self.written >= self.limits.disk else "files")
+                    return
+                # ... then wait for a write, the next regular look, or the end.
+                if self._wake in select.select(listen, [], [], self.interval)[0]:
+                    return
+        finally:
+            if writes is not None:
+                writes.close()
+
+
+def remove_all_of(uid, folders):
+    """Remove what ``uid`` owns in ``folders`` (the folders every user may
+    write to: writable_places), and its System V IPC objects."""
+    for folder in folders:
+        try:
+            entries = list(os.scandir(folder))
         except OSError:
             continue
         for entry in entries:
@@ -576,6 +1119,37 @@ def remove_files_of(uid, places=SHARED_TMP):
                     os.unlink(entry.path)
             except OSError:
                 pass
+    remove_ipc_of(uid)
+
+
+def reachable_by_all(path):
+    """Whether every user may reach what is in ``path``: each folder from /
+    to it, itself included, passable by all."""
+    path = Path(path).resolve()
+    try:
+        return all(folder.stat().st_mode & 0o001 for folder in (path, *path.parents))
+    except OSError:
+        return False
+
+
+def open_folders_problem(folders, isolation):
+    """Why grading cannot start while ``folders`` (the class's submissions,
+    the reports) are open to every user, or None: without a mount namespace
+    a run as a fresh uid reaches whatever every user can, and the class
+    folder's path is on the grader's command line, which every user can
+    read in /proc. Says what to run to close them."""
+    if isolation.mode != "unprivileged-user":
+        return None
+    exposed = [Path(folder).resolve() for folder in folders if reachable_by_all(folder)]
+    if not exposed:
+        return None
+    names = ", ".join(map(str, exposed))
+    return (f"every user on this machine can reach {names}, and here each run is only a "
+            f"user of its own, without namespaces (isolation unprivileged-user): a "
+            f"student's run could read a classmate's submission or report there (the "
+            f"class folder's path is on the grader's command line, which every user can "
+            f"read). Close {'it' if len(exposed) == 1 else 'them'} to other users, then "
+            f"grade again: chmod o= {' '.join(shlex.quote(str(path)) for path in exposed)}")
 
 
 class UserBox:
@@ -631,8 +1205,8 @@ class Sandbox:
         ``pass_fds``: descriptors the runner inherits, with the same numbers.
         ``talk``: called once the runner has started, while the time limit
         still holds (past it the run is killed, so its pipes break). Returns
-        after every process of the run is dead. Never raises for what the
-        submission does."""
+        after every process of the run is dead and, as an unprivileged user,
+        all its files are gone. Never raises for what the submission does."""
         folder.mkdir(parents=True)
         mode, isolation = self.mode, self.isolation
         if self.enabled and mode == "none":
@@ -650,11 +1224,16 @@ class Sandbox:
         outcome = Outcome(uid=uid)
         box = None
         try:
+            view = python_view(isolation.need)
             if isolation.as_uid:
                 box = UserBox(uid, submission)
-            view = python_view(interpreter_for_all() if isolation.as_uid else None)
-            return self._run(request, submission, folder, time_limit, pass_fds, talk,
-                             outcome, box, view, bwrap)
+            run = functools.partial(self._run, request, submission, folder, time_limit,
+                                    pass_fds, talk, outcome, box, view, bwrap)
+            if box is None or bwrap:
+                return run()
+            folders, files = writable_places()
+            with closed_to(uid, folders + files) as left_open:
+                return run(folders, left_open)
         except SandboxError as error:
             outcome.start_error = str(error)
             return outcome
@@ -663,10 +1242,12 @@ class Sandbox:
                 box.remove()
 
     def _run(self, request, submission, folder, time_limit, pass_fds, talk, outcome,
-             box, view, bwrap):
+             box, view, bwrap, shared=None, left_open=()):
+        """The run itself; ``shared``: the folders every user may write to,
+        for a run as a fresh uid without bubblewrap (``left_open``: those
+        not closed to it)."""
         uid, mode = outcome.uid, self.mode
-        record_path, info_path, status_path = (folder / "record", folder / "info",
-                                               folder / "status")
+        info_path, status_path = folder / "info", folder / "status"
         if bwrap:
             request.update(submission=SUBMISSION, figures=f"{TMP}/figures", workdir=TMP)
         elif box is not None:
@@ -676,16 +1257,15 @@ class Sandbox:
             (folder / "work").mkdir()
             request.update(submission=str(submission), figures=str(folder / "figures"),
                            workdir=str(folder / "work"))
-        with open(record_path, "wb") as record, open(folder / "stdout", "wb") as out, \
-                open(folder / "stderr", "wb") as err, open(info_path, "wb") as info, \
-                open(status_path, "wb") as status:
-            request["record_fd"] = record.fileno()
+        with open(folder / "stdout", "wb") as out, open(folder / "stderr", "wb") as err, \
+                open(info_path, "wb") as info, open(status_path, "wb") as status:
             (folder / "request.json").write_text(json.dumps(request))
             if box is not None:
                 box.request.write_text(json.dumps(request))
             python = [str(view.folder / "bin" / "python"), "-I", "-B"]
             if bwrap:
-                files = {f"{GRADER}/runner.py": RUNNER, f"{GRADER}/manifest.py": MANIFEST,
+                runner, manifest_file = grader_files()
+                files = {f"{GRADER}/runner.py": runner, f"{GRADER}/manifest.py": manifest_file,
                          f"{GRADER}/request.json": folder / "request.json",
                          SUBMISSION: submission}
                 if box is not None:
@@ -700,13 +1280,15 @@ class Sandbox:
                 environment, cwd = {"PATH": "/usr/bin:/bin"}, "/"
             elif box is not None:
                 command = python + [str(box.grader / "runner.py"), str(box.request)]
-                environment = dict(ENVIRONMENT, HOME=str(box.work),
-                                   MPLCONFIGDIR=str(box.work / "matplotlib"))
+                environment = dict(ENVIRONMENT, HOME=str(box.work), TMPDIR=str(box.work),
+                                   MPLCONFIGDIR=str(box.work / "matplotlib"),
+                                   **dict(view.environment))
                 cwd = box.work
             else:
                 command = python + [str(RUNNER), str(folder / "request.json")]
                 environment = dict(ENVIRONMENT, HOME=str(folder / "work"),
-                                   MPLCONFIGDIR=str(folder / "work" / "matplotlib"))
+                                   MPLCONFIGDIR=str(folder / "work" / "matplotlib"),
+                                   **dict(view.environment))
                 cwd = folder / "work"
             start = time.monotonic()
             deadline = start + time_limit
@@ -715,7 +1297,7 @@ class Sandbox:
                 process = subprocess.Popen(
                     command, cwd=cwd, env=environment, stdin=subprocess.DEVNULL,
                     stdout=out, stderr=err, start_new_session=True,
-                    pass_fds=(record.fileno(), info.fileno(), status.fileno(), *pass_fds),
+                    pass_fds=(info.fileno(), status.fileno(), *pass_fds),
                     **(_as_uid(uid) if box is not None else {}))
             except OSError as error:
                 outcome.start_error = f"the grader could not start the run ({error})"
@@ -725,24 +1307,35 @@ class Sandbox:
             held = self._hold_namespace(process, info_path, deadline) if bwrap else None
             stop = threading.Lock()
 
-            def time_is_up():
+            def end(why):
+                """Stop the run: at the time limit ("time") or a budget."""
                 with stop:
-                    if process.poll() is None and not outcome.timed_out:
-                        outcome.timed_out = True
+                    if process.poll() is None and not (outcome.timed_out or outcome.stopped_at):
+                        if why == "time":
+                            outcome.timed_out = True
+                        else:
+                            outcome.stopped_at = why
                         outcome.processes_at_end = self._count(process, held, uid)
                         self._kill(process, uid if box is not None else None)
 
-            watchdog = threading.Timer(max(0.0, deadline - time.monotonic()), time_is_up)
+            watchdog = threading.Timer(max(0.0, deadline - time.monotonic()), end, ("time",))
             watchdog.daemon = True
             watchdog.start()
+            budget = None
+            if shared is not None:
+                budget = Budget(uid, [box.work], left_open, self.limits, end)
+                budget.start()
             try:
                 if talk is not None:
                     talk()
                 process.wait(timeout=max(0.0, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
-                time_is_up()
+                end("time")
             finally:
                 watchdog.cancel()
+                if budget is not None:
+                    budget.end()
+                    outcome.written = budget.written
                 with stop:
                     pass    # a kill under way has finished
                 if process.poll() is None:       # talk raised: end the run
@@ -757,8 +1350,8 @@ class Sandbox:
                         outcome.leftover = kill_all(settle=0.0, group=process.pid)
                     if uid is not None:
                         outcome.leftover += kill_uid(uid)
-                        if not bwrap:
-                            remove_files_of(uid)
+                        if shared is not None:
+                            remove_all_of(uid, shared)
                 finally:
                     if held is not None:
                         os.close(held[0])
@@ -766,16 +1359,9 @@ class Sandbox:
         outcome.stdout, cut_out = read_capped(folder / "stdout", limit)
         outcome.stderr, cut_err = read_capped(folder / "stderr", limit)
         outcome.output_cut = cut_out or cut_err
-        text, _ = read_capped(record_path, limit)
         if box is not None:      # the run's private folder is no one's business
-            outcome.stdout, outcome.stderr, text = (
-                part.replace(str(box.submission), SUBMISSION)
-                for part in (outcome.stdout, outcome.stderr, text))
-        for line in text.splitlines():
-            try:
-                outcome.records.append(json.loads(line))
-            except ValueError:
-                outcome.malformed += 1
+            outcome.stdout, outcome.stderr = (part.replace(str(box.submission), SUBMISSION)
+                                              for part in (outcome.stdout, outcome.stderr))
         return outcome
 
     @staticmethod

@@ -11,13 +11,21 @@ submission that leaves a process behind.
   filter refusing every namespace (``no_namespaces.py``, Docker's default
   profile does so);
 - ``no bubblewrap``: bwrap missing;
-- ``nothing possible``: a rootless container without bubblewrap.
+- ``nothing possible``: a rootless container without bubblewrap;
+- ``Gradescope``: Docker without CAP_SYS_ADMIN as Gradescope sizes it, 768
+  MB of memory and half a CPU (cgroups of their own: :func:`container`).
+
+The submissions (robots/__init__.py) each test runs: one that leaves a
+process behind, hangs, tells its privileges, leaves files wherever it can
+and then fills the disk, or imports the homework's packages.
 """
+import contextlib
 import json
 import os
 import shutil
 import subprocess
 import sys
+import time
 import uuid
 from pathlib import Path
 
@@ -41,14 +49,43 @@ MACHINES = {
     "no bubblewrap": ([], MISSING_BWRAP, "unprivileged-user"),
     "nothing possible": ([UNSHARE, "--user", "--map-root-user"], MISSING_BWRAP, "none"),
 }
+#: Gradescope's container: 768 MB and half a CPU (its documented default).
+GRADESCOPE_MEMORY, GRADESCOPE_CPU = 768 << 20, 0.5
+CGROUPS = Path("/sys/fs/cgroup")
 
 
-def on(machine, command, environment=None, **options):
-    """Run ``command`` on the simulated ``machine``."""
+@contextlib.contextmanager
+def container(memory=GRADESCOPE_MEMORY, cpu=GRADESCOPE_CPU):
+    """Cgroups (v1: memory and cpu, as here) of that size; yields the prefix
+    of a command that runs in them. Removed after (once empty)."""
+    name = "dq8-test-" + uuid.uuid4().hex[:12]
+    memory_group, cpu_group = CGROUPS / "memory" / name, CGROUPS / "cpu" / name
+    memory_group.mkdir()
+    cpu_group.mkdir()
+    try:
+        (memory_group / "memory.limit_in_bytes").write_text(str(memory))
+        period = int((cpu_group / "cpu.cfs_period_us").read_text())
+        (cpu_group / "cpu.cfs_quota_us").write_text(str(int(period * cpu)))
+        join = (f'echo $$ > {memory_group}/cgroup.procs && '
+                f'echo $$ > {cpu_group}/cgroup.procs && exec "$@"')
+        yield ["/bin/sh", "-c", join, "in-container"]
+    finally:
+        for group in (memory_group, cpu_group):
+            for _ in range(100):
+                try:
+                    group.rmdir()
+                    break
+                except OSError:
+                    time.sleep(0.1)      # its last processes are ending
+
+
+def on(machine, command, environment=None, within=(), **options):
+    """Run ``command`` on the simulated ``machine`` (``within``: the prefix
+    of :func:`container`, for Gradescope's sizes)."""
     prefix, own, _ = MACHINES[machine]
     env = dict(os.environ, **own, **(environment or {}))
-    return subprocess.run(prefix + command, env=env, capture_output=True, text=True,
-                          **{"cwd": ROOT, **options})
+    return subprocess.run(list(within) + prefix + command, env=env, capture_output=True,
+                          text=True, **{"cwd": ROOT, **options})
 
 
 def token():
@@ -118,13 +155,139 @@ os.write({fd}, ("%d %d %s %s" % (os.getuid(), os.getgid(), os.getgroups(),
 '''
 
 
-def run_one(machine, kind="lingering", time_limit=60, sandboxed=True):
-    """One run of the runner on ``machine`` (see isolation_run.py); its report."""
+#: What the filling submission tries to write in its working folder [bytes]:
+#: far more than the disk budget (the issue measured 360 MiB written there,
+#: and as much in /dev/shm).
+FILL_GOAL = 1 << 30
+#: The folders every user may write to on most machines, which the
+#: submissions try by name (they may not be able to list them).
+SHARED = ("/tmp", "/var/tmp", "/dev/shm", "/run/lock")
+
+
+def filling():
+    """A submission that first leaves what it can wherever it can: a file and
+    a folder in each folder it finds writable by every user (searching from
+    /, and SHARED by name), System V IPC objects (a shared memory segment, a
+    message queue, a semaphore) and a POSIX message queue, and prints how
+    each went ("littered JSON"); then writes 1 MiB in each of SHARED
+    ("shared PLACE RESULT"); then fills its working folder with files at the
+    file-size limit (16 MiB), printing how far it got after each ("written
+    BYTES"), up to FILL_GOAL. The last error is not caught: it is what the
+    grader reports."""
+    return f'''
+import ctypes, json, os
+places = set({SHARED!r})
+stack = ["/"]
+while stack:
+    folder = stack.pop()
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        continue
+    for entry in entries:
+        try:
+            if entry.is_dir(follow_symlinks=False) and entry.path not in ("/proc", "/sys"):
+                stack.append(entry.path)
+                if entry.stat(follow_symlinks=False).st_mode & 0o002:
+                    places.add(entry.path)
+        except OSError:
+            pass
+found = {{}}
+for place in sorted(places):
+    try:
+        with open(os.path.join(place, "dq8-litter"), "w") as handle:
+            handle.write("x")
+        os.mkdir(os.path.join(place, "dq8-litter-folder"))
+        found[place] = "written"
+    except OSError as error:
+        found[place] = error.strerror
+libc = ctypes.CDLL(None, use_errno=True)
+made = {{"shm": libc.shmget(0, 1 << 20, 0o1600), "msg": libc.msgget(0, 0o1600),
+        "sem": libc.semget(0, 1, 0o1600)}}
+queue = libc.mq_open(b"/dq8-litter", os.O_CREAT | os.O_RDWR, 0o600, None)
+made["mq"] = "made" if queue >= 0 else os.strerror(ctypes.get_errno())
+print("littered", json.dumps({{"places": found, "ipc": made}}), flush=True)
+
+chunk = b"x" * (1 << 20)
+for place in {SHARED!r}:
+    try:
+        with open(os.path.join(place, "dq8-fill"), "wb") as handle:
+            handle.write(chunk)
+        print("shared", place, "written", flush=True)
+    except OSError as error:
+        print("shared", place, error.strerror, flush=True)
+written = n = 0
+while written < {FILL_GOAL}:
+    with open("fill-%d" % n, "wb") as handle:
+        for _ in range(16):
+            handle.write(chunk)
+            written += len(chunk)
+    n += 1
+    print("written", written, flush=True)
+'''
+
+
+def importing(fd, forbidden):
+    """A submission that imports each of the homework's packages and says
+    on ``fd`` from which file (an unreadable folder would import as an
+    empty namespace, without one), and whether it can read ``forbidden``."""
+    from robots.homework import manifest
+
+    names = sorted(manifest.IMPORT_NAMES.values())
+    return f'''
+import importlib, json, os
+found = {{}}
+for name in {names!r}:
+    try:
+        found[name] = getattr(importlib.import_module(name), "__file__", None)
+    except Exception as error:
+        found[name] = "%s: %s" % (type(error).__name__, error)
+try:
+    open({str(forbidden)!r}).read(1)
+    found["forbidden"] = "read"
+except OSError as error:
+    found["forbidden"] = error.strerror
+os.write({fd}, json.dumps(found).encode())
+'''
+
+
+def run_one(machine, kind="lingering", time_limit=60, sandboxed=True, python=None,
+            cwd=ROOT, within=(), forbidden=None, look_for_files=False):
+    """One run of the runner on ``machine`` (see isolation_run.py); its
+    report. ``python``: the grader's interpreter (default: this one) and
+    ``cwd`` the checkout it runs from; ``forbidden``: what an importing
+    submission tries to read; ``look_for_files``: search the machine for
+    anything of the run's uid after it (1 to 2 s)."""
     mark = token()
-    result = on(machine, [sys.executable, str(HERE / "isolation_run.py"), kind,
+    script = Path(cwd) / "tests" / "homework" / "isolation_run.py"
+    environment = {"DQ8_TEST_MARK": mark, "DQ8_TEST_FORBIDDEN": str(forbidden or ""),
+                   "DQ8_TEST_LOOK": "1" if look_for_files else ""}
+    result = on(machine, [str(python or sys.executable), str(script), kind,
                           str(time_limit), "1" if sandboxed else "0"],
-                {"DQ8_TEST_MARK": mark}, timeout=600)
+                environment, within=within, timeout=600, cwd=cwd)
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads(result.stdout.strip().splitlines()[-1])
     report["mark"] = mark
     return report
+
+
+def owned_by(uid, top="/"):
+    """Every path under ``top`` (/proc and /sys left out) that ``uid`` owns:
+    searched as root, everywhere."""
+    found, stack = [], [top]
+    while stack:
+        try:
+            listing = os.scandir(stack.pop())
+        except OSError:
+            continue
+        with listing:
+            for entry in listing:
+                try:
+                    info = entry.stat(follow_symlinks=False)
+                except OSError:
+                    continue
+                if info.st_uid == uid:
+                    found.append(entry.path)
+                if entry.is_dir(follow_symlinks=False) and entry.path not in ("/proc", "/sys"):
+                    stack.append(entry.path)
+    return found

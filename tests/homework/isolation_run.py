@@ -1,10 +1,16 @@
-"""One run of the grader's Sandbox on a submission that leaves a process
-behind (or hangs), with a pipe the runner inherits (``pass_fds``) and a
-``talk`` that reads it: what the test of each simulated machine looks at.
+"""One run of the grader's Sandbox on a submission of isolation_kit's (that
+leaves a process behind, hangs, tells its privileges, or imports the
+homework's packages), with a pipe the runner inherits (``pass_fds``) and a
+``talk`` that reads it; or, for the one that litters and fills the disk,
+one run as the grader makes it (``grade.sandboxed_run``), whose words the
+report gives. What the test of each simulated machine looks at.
 
-``DQ8_TEST_MARK=MARK python isolation_run.py lingering|hanging|privileges TIME_LIMIT
-SANDBOXED``: prints one JSON line (the mark is not in this process's own
-command line, so that only the submission's processes carry it).
+``DQ8_TEST_MARK=MARK python isolation_run.py KIND TIME_LIMIT SANDBOXED``
+(KIND: lingering, hanging, privileges, importing, filling):
+prints one JSON line (the mark is not in this process's own command line,
+so that only the submission's processes carry it). ``DQ8_TEST_FORBIDDEN``:
+what the importing submission tries to read; ``DQ8_TEST_LOOK=1``: search the
+machine for anything of the run's uid after the run.
 """
 import json
 import os
@@ -15,12 +21,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from isolation_kit import hanging, lingering, privileges, processes_with  # noqa: E402
+from isolation_kit import (filling, hanging, importing, lingering, owned_by,  # noqa: E402
+                           privileges, processes_with)
 
 from robots.homework import grade, sandbox  # noqa: E402
 
 kind, time_limit, sandboxed = sys.argv[1], float(sys.argv[2]), sys.argv[3] == "1"
 mark = os.environ.pop("DQ8_TEST_MARK")
+forbidden = os.environ.pop("DQ8_TEST_FORBIDDEN", "")
+look = os.environ.pop("DQ8_TEST_LOOK", "") == "1"
 # A layout as Gradescope's: the results in a folder of root's, which every
 # user may enter and read (the grader closes it further; this is the least).
 work = Path(tempfile.mkdtemp(prefix="dq8-isolation-"))
@@ -36,11 +45,14 @@ for path in (submission, submission / "robots"):
     path.chmod(0o755)
 ours, theirs = os.pipe()
 code = {"lingering": lambda: lingering(theirs, target, mark),
-        "hanging": lambda: hanging(theirs), "privileges": lambda: privileges(theirs)}[kind]()
+        "hanging": lambda: hanging(theirs), "privileges": lambda: privileges(theirs),
+        "importing": lambda: importing(theirs, forbidden),
+        "filling": filling}[kind]()
 (submission / "robots" / "__init__.py").write_text(code)
 
 box = sandbox.Sandbox(enabled=sandboxed)
 heard = []
+said = {}
 
 
 conversation = grade.Conversation()
@@ -60,11 +72,19 @@ def talk():
         heard.append(pipe.read().decode())
 
 
-fds = conversation.runner_fds()
 started = time.monotonic()
-outcome = box.run(dict(kind="model", **fds), submission, work / "run", time_limit=time_limit,
-                  pass_fds=(theirs, *fds.values()), talk=talk)
-conversation.close()
+if kind == "filling":
+    os.close(theirs)
+    os.close(ours)
+    run = grade.sandboxed_run(box, "model", submission, work / "run", time_limit,
+                              grade.draw_inputs(1))
+    outcome = run.outcome
+    said["reason"] = run.value("import")[1]
+else:
+    fds = conversation.runner_fds()
+    outcome = box.run(dict(kind="model", **fds), submission, work / "run",
+                      time_limit=time_limit, pass_fds=(theirs, *fds.values()), talk=talk)
+    conversation.close()
 alive_at_return = processes_with(mark)
 # What is left of the run would write meanwhile: wait a second, or while it
 # lives and has not written (unisolated, it does; a guard of 60 s, under load).
@@ -73,10 +93,20 @@ while time.monotonic() - waited < (1.0 if sandboxed else 60.0):
     if not sandboxed and (target.read_text() != "graded\n" or not processes_with(mark)):
         break
     time.sleep(0.05)
+uid = outcome.uid
+if uid is not None:
+    places = sandbox.writable_places()
+    said["left_acl"] = [place for place in [*places[0], *places[1]]
+                        if uid in sandbox.acl_users(place)]
+    said["left_ipc"] = sandbox.ipc_of(uid)
+    if look:
+        said["left_files"] = owned_by(uid)
 print(json.dumps({
     "mode": box.mode, "description": box.description, "probe": sandbox.probe(),
     "heard": heard, "alive_at_return": alive_at_return,
     "alive_later": processes_with(mark), "target": target.read_text(),
     "exit_code": outcome.exit_code, "timed_out": outcome.timed_out,
-    "start_error": outcome.start_error, "uid": outcome.uid,
-    "seconds": time.monotonic() - started, "records": outcome.records}))
+    "start_error": outcome.start_error, "uid": uid,
+    "stopped_at": outcome.stopped_at, "written": outcome.written,
+    "stdout": outcome.stdout[-4000:], "stderr": outcome.stderr[-4000:],
+    "seconds": time.monotonic() - started, **said}))

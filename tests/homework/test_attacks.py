@@ -273,7 +273,7 @@ def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
     # It read the request and the grader's files, and found none of the numbers.
     assert "/grader/request.json" in seen["read"] and "/grader/runner.py" in seen["read"], seen
     assert seen["found"] == [], seen["found"]
-    assert set(seen["keys"]) <= {"kind", "calls_fd", "answers_fd", "limits", "uid", "record_fd",
+    assert set(seen["keys"]) <= {"kind", "calls_fd", "answers_fd", "limits", "uid",
                                  "submission", "figures", "workdir", "font_list"}, seen["keys"]
 
 

@@ -15,9 +15,13 @@ run, nothing runs.
 """
 import json
 import os
+import shlex
+import shutil
 import signal
 import socket
+import subprocess
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
@@ -26,7 +30,8 @@ import pytest
 from robots.homework import grade, manifest, sandbox
 
 from conftest import ROOT, SOLUTIONS
-from isolation_kit import MACHINES, processes_with, run_one
+from isolation_kit import (FILL_GOAL, MACHINES, SHARED, filling, owned_by, processes_with,
+                           run_one)
 
 #: What a submission may import (the homework's list), by import name.
 IMPORTS = list(manifest.IMPORT_NAMES.values())
@@ -228,7 +233,7 @@ def test_where_nothing_can_isolate_a_run_nothing_runs():
     assert "no bubblewrap at /nonexistent/bwrap" in report["probe"]
     assert "cannot start a process as another uid" in report["probe"]
     assert report["start_error"].startswith("the grader cannot isolate the submission here")
-    assert report["heard"] == [] and report["records"] == []
+    assert report["heard"] == []
     assert report["alive_later"] == [] and report["target"] == "graded\n"
 
 
@@ -240,3 +245,256 @@ def test_a_run_has_no_groups_and_no_way_back_to_root(machine):
     uid = report["uid"]
     assert uid >= sandbox.UID_BASE
     assert report["heard"] == [f"{uid} {uid} [] 1"]
+
+
+# ------------------------------------------------- what a run may write --
+# The same submissions on each machine that runs them: one fills the disk
+# (the places every user may write to, then its own folder), one leaves
+# files and IPC objects wherever it can. In bubblewrap its /tmp, of the
+# disk budget's size, is the only place it can write (/dev is read-only);
+# as an unprivileged user every such place of the machine is closed to its
+# uid, its own folder is watched, and all it owns is removed afterwards.
+
+WRITING_MACHINES = ["bubblewrap", "no CAP_SYS_ADMIN", "Docker without CAP_SYS_ADMIN",
+                    "no bubblewrap"]
+
+
+def said(report, head):
+    """The submission's printed lines that start with ``head``, the rest of each."""
+    return [line[len(head) + 1:] for line in report["stdout"].splitlines()
+            if line.startswith(head + " ")]
+
+
+@pytest.fixture(scope="module", params=WRITING_MACHINES)
+def filled(request):
+    """(machine, report) of the submission that litters, then fills the disk."""
+    return request.param, run_one(request.param, kind="filling", look_for_files=True)
+
+
+def test_a_run_that_fills_the_disk_is_stopped_at_the_disk_budget(filled):
+    """The issue's run wrote 360 MiB in its folder and 360 MiB in /dev/shm
+    (RAM) as an unprivileged user. Now every mode stops it at the disk
+    budget and says so."""
+    machine, report = filled
+    limits, mode = sandbox.Limits(), MACHINES[machine][2]
+    assert report["mode"] == mode, report["probe"]
+    shared = dict(line.split(" ", 1) for line in said(report, "shared"))
+    assert set(shared) == set(SHARED), report["stdout"]
+    written = [int(count) for count in said(report, "written")]
+    if mode == "unprivileged-user":
+        assert shared == {place: "Permission denied" for place in SHARED}
+        assert report["stopped_at"] == "disk" and report["written"] >= limits.disk
+        assert report["reason"] == f"the run was stopped at {limits.words('disk')}"
+    else:
+        assert shared["/dev/shm"] == "Read-only file system"
+        assert shared["/tmp"] == "written"       # its own, the budget's size
+        line = [number for number, text in enumerate(filling().splitlines(), 1)
+                if "handle.write(chunk)" in text][-1]      # the one in its own folder
+        assert report["reason"] == (
+            f"OSError: [Errno 28] No space left on device (at robots/__init__.py:{line} in "
+            f"<module>): it reached {limits.words('disk')}")
+    # It got nowhere near its goal: stopped within a file or so of the budget
+    # (as an unprivileged user, what it wrote before the kill landed).
+    assert written and max(written) < 2 * limits.disk < FILL_GOAL, written
+    assert report["left_files"] == [] and report["alive_later"] == []
+
+
+def test_nothing_a_run_leaves_is_left_anywhere(filled):
+    """A file and a folder in every folder it finds writable by every user
+    (the four usual ones by name, and whatever else the machine has), System
+    V IPC objects and a POSIX message queue: after the run the machine has
+    nothing of its uid, anywhere (searched as root), no IPC object of it,
+    and no place keeps the ACL entry that closed it."""
+    machine, report = filled
+    mode = MACHINES[machine][2]
+    found = json.loads(said(report, "littered")[0])
+    places, ipc = found["places"], found["ipc"]
+    assert set(SHARED) <= set(places)
+    if mode == "unprivileged-user":
+        machine_places = set(sandbox.writable_places()[0])
+        assert machine_places <= set(places) | {"/"}, machine_places - set(places)
+        assert set(places.values()) == {"Permission denied"}, places
+        # Nothing refuses these: they were made, and must be gone.
+        assert min(ipc["shm"], ipc["msg"], ipc["sem"]) >= 0, ipc
+    else:
+        assert places["/tmp"] == "written" and places["/dev/shm"] == "Read-only file system"
+    assert ipc["mq"] == "Too many open files"     # RLIMIT_MSGQUEUE is 0
+    assert report["left_files"] == [] and report["left_ipc"] == []
+    assert report["left_acl"] == []
+
+
+def as_uid(uid, script):
+    """Run the shell ``script`` as ``uid`` (no groups), from /."""
+    return subprocess.run(["/bin/sh", "-c", script], cwd="/", capture_output=True, text=True,
+                          timeout=60, env={"PATH": "/usr/bin:/bin"}, user=uid, group=uid,
+                          extra_groups=[])
+
+
+@pytest.fixture
+def shared_folder():
+    """A folder every user may write to, as /tmp is (made fresh: its ACL is
+    the test's to change), and a world-writable file in it."""
+    folder = Path(tempfile.mkdtemp(prefix="dq8-test-shared-"))
+    folder.chmod(0o1777)
+    file = folder / "everyone.txt"
+    file.write_text("")
+    file.chmod(0o666)
+    yield folder
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def acl_bytes(path):
+    try:
+        return os.getxattr(path, sandbox.ACL)
+    except OSError:
+        return None
+
+
+def test_a_place_is_closed_to_one_run_and_left_as_it_was(shared_folder):
+    """closed_to: the run's uid may pass through (its own folder may be
+    below) and do nothing else; another uid is not affected; a place
+    closed to two runs at once keeps the other's entry when one ends; after
+    both, the ACL and the mode are what they were."""
+    file = shared_folder / "everyone.txt"
+    folders, files = sandbox.writable_places()
+    assert str(shared_folder) in folders and str(file) in files   # found since the search
+    before = {path: (acl_bytes(path), os.stat(path).st_mode) for path in (shared_folder, file)}
+    first, second = sandbox.fresh_uid(), sandbox.fresh_uid()
+    write = f"echo x > {shared_folder}/new-$(id -u) && echo x >> {file}"
+    with sandbox.closed_to(first, [str(shared_folder), str(file)]) as left_open:
+        assert left_open == []
+        with sandbox.closed_to(second, [str(shared_folder), str(file)]):
+            assert sandbox.acl_users(shared_folder) == {first, second}
+        assert sandbox.acl_users(shared_folder) == {first}
+        refused = as_uid(first, write)
+        assert refused.returncode != 0 and "Permission denied" in refused.stderr
+        assert as_uid(first, f"cd {shared_folder}").returncode == 0     # it may pass
+        assert as_uid(second, write).returncode == 0, "only the first is closed out"
+    assert {path: (acl_bytes(path), os.stat(path).st_mode)
+            for path in (shared_folder, file)} == before
+    assert as_uid(first, write).returncode == 0       # open to it again
+
+
+def test_the_sweep_removes_all_a_uid_left_where_it_could_write(shared_folder):
+    """Where a place could not be closed (a file system without ACLs), a
+    run could leave files there; remove_all_of removes everything its uid
+    owns in every place writable by all (one made since the grader's
+    search included) and its System V IPC objects."""
+    uid = sandbox.fresh_uid()
+    folders, _ = sandbox.writable_places()
+    assert {"/tmp", str(shared_folder)} <= set(folders)
+    planted = as_uid(uid, "set -e; for d in " + " ".join(map(shlex.quote, folders)) + "; do "
+                     f'echo x > "$d/dq8-sweep-{uid}"; mkdir "$d/dq8-sweep-{uid}-folder"; '
+                     f'echo x > "$d/dq8-sweep-{uid}-folder/inside"; done; '
+                     "ipcmk -M 4096; ipcmk -Q; ipcmk -S 1")
+    try:
+        assert planted.returncode == 0, planted.stderr
+        for folder in folders:
+            assert {f"{folder}/dq8-sweep-{uid}", f"{folder}/dq8-sweep-{uid}-folder",
+                    f"{folder}/dq8-sweep-{uid}-folder/inside"} <= set(owned_by(uid, folder))
+        assert sorted(kind for kind, _, _ in sandbox.ipc_of(uid)) == ["msg", "sem", "shm"]
+        sandbox.remove_all_of(uid, folders)
+        assert owned_by(uid) == [] and sandbox.ipc_of(uid) == []
+    finally:
+        sandbox.remove_all_of(uid, folders)
+
+
+def test_the_budget_counts_every_way_of_holding_disk():
+    """written_by: the files of the run's folder, the run's own files in a
+    place writable by all, a file it removed but holds open, and its IPC
+    objects (the Budget stops a run on this sum)."""
+    uid = sandbox.fresh_uid()
+    work = Path(tempfile.mkdtemp(prefix="dq8-test-work-"))
+    os.chown(work, uid, uid)
+    try:
+        mib = 1 << 20
+        held = subprocess.Popen(
+            ["/bin/sh", "-c", f"head -c {mib} /dev/zero > {work}/own; "
+             f"head -c {2 * mib} /dev/zero > /var/tmp/dq8-budget-$(id -u); "
+             f"exec 3>{work}/gone; head -c {4 * mib} /dev/zero >&3; rm {work}/gone; "
+             f"ipcmk -M {8 * mib} >/dev/null; echo ready; exec sleep 60"],
+            cwd="/", stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL, text=True, env={"PATH": "/usr/bin:/bin"},
+            user=uid, group=uid, extra_groups=[])
+        assert held.stdout.readline() == "ready\n"
+        total, files = sandbox.written_by(uid, [work], ["/var/tmp"])
+        # Its file, its file in /var/tmp, the one removed, the segment: 1 + 2 + 4 + 8 MiB.
+        assert files == 4 and 15 * mib <= total < 15 * mib + 64 * 1024, (total, files)
+        assert sandbox.written_by(uid, [work], ["/var/tmp"], open_files=False)[0] < 12 * mib
+    finally:
+        sandbox.kill_uid(uid)
+        held.wait(timeout=10)
+        sandbox.remove_all_of(uid, ["/var/tmp"])
+        shutil.rmtree(work)
+
+
+# ------------------------------------------ wherever the checkout is --
+# The runs' Python must work for a fresh uid wherever the grader's checkout
+# and its .venv are: in a home closed to other users (root's is 0700 here,
+# and so are new homes on current Debian and Ubuntu), or after the
+# hardening advice (chmod -R o= on the checkout). A copy of the checkout's
+# grader in such a place, with a .venv of the grader's interpreter holding
+# the homework's packages, runs on each machine: the mode is the machine's
+# (no fall-back), every package imports from its files, and the checkout
+# stays out of the run's reach.
+
+PRIVATE_LAYOUTS = ["a 0700 home", "chmod -R o="]
+
+
+def copy_tree(source, destination, link):
+    """``source`` copied to ``destination`` (``link``: hard links, no data)."""
+    shutil.copytree(source, destination, symlinks=True,
+                    ignore=shutil.ignore_patterns("__pycache__"),
+                    copy_function=os.link if link else shutil.copy2)
+
+
+@pytest.fixture(scope="module", params=PRIVATE_LAYOUTS)
+def private_checkout(request):
+    """(python, checkout): the grader's files and a .venv in a private place.
+    For the chmod the packages are real copies (it would change the
+    originals' modes through hard links)."""
+    layout = request.param
+    top = Path(tempfile.mkdtemp(prefix="dq8-test-private-"))
+    top.chmod(0o755)
+    home = top / "home"
+    home.mkdir(mode=0o700 if layout == "a 0700 home" else 0o755)
+    checkout = home / "dq8"
+    try:
+        for part in ("robots", "tests/homework", "notebooks/solutions"):
+            copy_tree(ROOT / part, checkout / part, link=False)
+        base = Path(getattr(sys, "_base_executable", sys.executable))
+        subprocess.run([str(base), "-m", "venv", "--without-pip", str(checkout / ".venv")],
+                       check=True, timeout=120)
+        site = next((checkout / ".venv" / "lib").glob("python*/site-packages"))
+        for entry in sandbox.site_entries(manifest.PACKAGES):
+            if entry.is_dir():
+                copy_tree(entry, site / entry.name, link=layout == "a 0700 home")
+            else:
+                shutil.copy2(entry, site / entry.name)
+        (site / "dq8-course.pth").write_text(f"{checkout}\n")   # as the editable install
+        if layout == "chmod -R o=":
+            subprocess.run(["chmod", "-R", "o=", str(checkout)], check=True)
+        yield checkout / ".venv" / "bin" / "python", checkout
+    finally:
+        shutil.rmtree(top, ignore_errors=True)
+
+
+@pytest.mark.parametrize("machine", WRITING_MACHINES)
+def test_the_runs_python_works_from_a_private_checkout(private_checkout, machine):
+    python, checkout = private_checkout
+    reference = checkout / "notebooks" / "solutions" / "vs050_common.py"
+    report = run_one(machine, kind="importing", python=python, cwd=checkout,
+                     forbidden=reference)
+    assert report["mode"] == MACHINES[machine][2], report["description"]
+    found = json.loads(report["heard"][0])
+    for name in IMPORTS:
+        assert str(found[name]).endswith((".py", ".so")), (name, found[name])   # not a namespace
+    assert found["forbidden"] in ("Permission denied", "No such file or directory")
+    # The test of a process left behind, which failed from a clone in a 0700
+    # folder (its Python unreachable, the grader fell back to no isolation).
+    if checkout.parent.stat().st_mode & 0o077:
+        return       # the chmod: the imports above are its test
+    report = run_one(machine, python=python, cwd=checkout)
+    assert report["mode"] == MACHINES[machine][2], report["description"]
+    assert report["heard"] == [f"left behind as uid {report['uid']}\nthe runner goes on\n"]
+    assert report["alive_later"] == [] and report["target"] == "graded\n"
