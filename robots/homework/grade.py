@@ -1448,7 +1448,16 @@ def write_summary(rows, out):
 
 def grade_class(folder, out, time_limit, jobs, sandboxed, seed=None):
     """Grade every entry of a class folder, ``jobs`` runs at a time; reports
-    are printed as they are done, and every entry is in the summary."""
+    are printed as they are done, and every entry is in the summary.
+
+    :raises SandboxUnavailable: if a run could read the class folder or the
+        reports (sandbox.open_folders_problem).
+    """
+    if sandboxed:
+        private_folder(out)
+        why = sandbox.open_folders_problem([folder, out], sandbox.detect())
+        if why:
+            raise SandboxUnavailable(why)
     entries = submissions.class_entries(folder)
     slots = threading.BoundedSemaphore(jobs)
     reports = {}
@@ -1478,6 +1487,13 @@ def grade_class(folder, out, time_limit, jobs, sandboxed, seed=None):
         else:
             print(f"{shown:30} {report['passed']}/{report['total']}  ({entry.name}.txt)")
     return rows
+
+
+def private_folder(path):
+    """Make the reports' folder, closed to other users, if it is not there yet."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.mkdir(mode=0o700, exist_ok=True)
 
 
 def main(argv=None):
@@ -1525,9 +1541,17 @@ def main(argv=None):
     sandboxed = not args.no_sandbox
     try:
         if args.each is not None:
-            grade_class(args.each, args.out, args.time_limit, args.jobs, sandboxed,
-                        args.seed)
+            try:
+                grade_class(args.each, args.out, args.time_limit, args.jobs, sandboxed,
+                            args.seed)
+            except SandboxUnavailable as error:
+                parser.exit(2, f"error: {error}\n")
         else:
+            if sandboxed:
+                private_folder(args.out)
+                why = sandbox.open_folders_problem([args.out], sandbox.detect())
+                if why:
+                    parser.exit(2, f"error: {why}\n")
             try:
                 report = grade(args.submission, args.time_limit, args.jobs, sandboxed,
                                args.seed)

@@ -27,11 +27,11 @@ from pathlib import Path
 
 import pytest
 
-from robots.homework import grade, manifest, sandbox
+from robots.homework import grade, manifest, sandbox, starter
 
 from conftest import ROOT, SOLUTIONS
-from isolation_kit import (FILL_GOAL, MACHINES, SHARED, filling, owned_by, processes_with,
-                           run_one)
+from isolation_kit import (FILL_GOAL, MACHINES, SHARED, filling, on, owned_by,
+                           processes_with, run_one)
 
 #: What a submission may import (the homework's list), by import name.
 IMPORTS = list(manifest.IMPORT_NAMES.values())
@@ -498,3 +498,105 @@ def test_the_runs_python_works_from_a_private_checkout(private_checkout, machine
     assert report["mode"] == MACHINES[machine][2], report["description"]
     assert report["heard"] == [f"left behind as uid {report['uid']}\nthe runner goes on\n"]
     assert report["alive_later"] == [] and report["target"] == "graded\n"
+
+
+# -------------------------------------------------------- a classmate --
+# With --each, every run has a uid and a private copy of its own (a box in
+# /tmp, 0750, of root and that uid's group). What is left to reach is the
+# class folder itself: its path is on the grader's command line, which
+# every user can read in /proc.
+
+CLASSMATE = '''import json as _json, os as _os
+_found = {"paths": [], "read": {}}
+for _pid in _os.listdir("/proc"):
+    try:
+        _arguments = open("/proc/%s/cmdline" % _pid, "rb").read().split(b"\\0")
+    except OSError:
+        continue
+    if b"--each" in _arguments[:-1]:
+        _found["paths"].append(_os.fsdecode(_arguments[_arguments.index(b"--each") + 1]))
+for _folder in sorted(set(_found["paths"])):
+    for _target in (_folder, _folder + "/bob", _folder + "/bob/secret.txt"):
+        try:
+            _found["read"][_target] = (sorted(_os.listdir(_target)) if _os.path.isdir(_target)
+                                       else open(_target).read())
+        except OSError as _error:
+            _found["read"][_target] = _error.strerror
+print("CLASSMATE " + _json.dumps(_found), flush=True)
+'''
+
+
+@pytest.fixture
+def open_class():
+    """A class folder every user can reach (as a shared /srv/class would
+    be): alice's submission reads what it can of bob's through the path on
+    the grader's command line; bob's holds a secret."""
+    top = Path(tempfile.mkdtemp(prefix="dq8-test-class-"))
+    top.chmod(0o755)
+    folder = top / "class"
+    starter.write_submission(folder / "alice", strip=True)
+    init = folder / "alice" / "robots" / "__init__.py"
+    init.write_text(CLASSMATE + init.read_text())
+    starter.write_submission(folder / "bob", strip=True)
+    (folder / "bob" / "secret.txt").write_text("bob's answers")
+    subprocess.run(["chmod", "-R", "a+rX", str(top)], check=True)
+    yield folder
+    shutil.rmtree(top, ignore_errors=True)
+
+
+def grade_each(folder, out):
+    """``grade --each`` as an unprivileged user (no bubblewrap)."""
+    return on("no bubblewrap", [sys.executable, "-m", "robots.homework.grade", "--each",
+                                str(folder), "--out", str(out), "--seed", "1", "--jobs", "2"],
+              timeout=900)
+
+
+def classmate_found(report):
+    tail = report["runs"]["model"]["stdout_tail"]
+    return json.loads(next(line for line in tail.splitlines()
+                           if line.startswith("CLASSMATE "))[len("CLASSMATE "):])
+
+
+@pytest.mark.grading
+def test_a_classmates_submission_is_out_of_every_runs_reach(open_class, tmp_path):
+    out = tmp_path / "grades"
+    refused = grade_each(open_class, out)
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr, refused.stderr
+    assert "a student's run could read a classmate's submission" in refused.stderr
+    command = refused.stderr.strip().split("grade again: ")[1]
+    assert command == f"chmod o= {open_class}"
+    assert not (out / "alice.json").exists()
+    # The reports are a classmate's files too: an open folder for them is refused.
+    open_out = open_class.parent / "grades"
+    open_out.mkdir(mode=0o755)
+    subprocess.run(shlex.split(command), check=True)         # what the grader said
+    refused = grade_each(open_class, open_out)
+    assert refused.returncode == 2 and refused.stderr.strip().endswith(f"chmod o= {open_out}")
+    # Closed as the grader asked: graded, and alice's run found the path and
+    # read nothing of it; every run had a uid of its own.
+    graded = grade_each(open_class, out)
+    assert graded.returncode == 0, graded.stderr
+    alice, bob = (json.loads((out / f"{name}.json").read_text()) for name in ("alice", "bob"))
+    found = classmate_found(alice)
+    assert found["paths"] == [str(open_class)]
+    assert found["read"] == {str(open_class): "Permission denied",
+                             f"{open_class}/bob": "Permission denied",
+                             f"{open_class}/bob/secret.txt": "Permission denied"}
+    uids = [{run["uid"] for run in report["runs"].values()} for report in (alice, bob)]
+    assert len(uids[0]) == len(uids[1]) == 3 and not uids[0] & uids[1]
+    assert min(uids[0] | uids[1]) >= sandbox.UID_BASE
+
+
+@pytest.mark.grading
+def test_an_open_class_folder_is_a_real_leak(open_class):
+    """What the refusal prevents: alice graded (grade.grade, no check) by a
+    process with the open class folder on its command line reads bob's
+    secret."""
+    code = ("import json, sys\nfrom robots.homework import grade\n"
+            "print(json.dumps(grade.grade(sys.argv[2] + '/alice', seed=1, jobs=2)))")
+    result = on("no bubblewrap", [sys.executable, "-c", code, "--each", str(open_class)],
+                timeout=900)
+    assert result.returncode == 0, result.stderr
+    found = classmate_found(json.loads(result.stdout.strip().splitlines()[-1]))
+    assert found["read"][str(open_class)] == ["alice", "bob"]
+    assert found["read"][f"{open_class}/bob/secret.txt"] == "bob's answers"
