@@ -56,8 +56,9 @@ CGROUPS = Path("/sys/fs/cgroup")
 
 @contextlib.contextmanager
 def container(memory=GRADESCOPE_MEMORY, cpu=GRADESCOPE_CPU):
-    """Cgroups (v1: memory and cpu, as here) of that size; yields the prefix
-    of a command that runs in them. Removed after (once empty)."""
+    """Cgroups (v1: memory and cpu, as here) of that size; yields (the
+    prefix of a command that runs in them, the memory cgroup's folder).
+    Removed after (once empty)."""
     name = "dq8-test-" + uuid.uuid4().hex[:12]
     memory_group, cpu_group = CGROUPS / "memory" / name, CGROUPS / "cpu" / name
     memory_group.mkdir()
@@ -68,7 +69,7 @@ def container(memory=GRADESCOPE_MEMORY, cpu=GRADESCOPE_CPU):
         (cpu_group / "cpu.cfs_quota_us").write_text(str(int(period * cpu)))
         join = (f'echo $$ > {memory_group}/cgroup.procs && '
                 f'echo $$ > {cpu_group}/cgroup.procs && exec "$@"')
-        yield ["/bin/sh", "-c", join, "in-container"]
+        yield ["/bin/sh", "-c", join, "in-container"], memory_group
     finally:
         for group in (memory_group, cpu_group):
             for _ in range(100):
@@ -81,7 +82,7 @@ def container(memory=GRADESCOPE_MEMORY, cpu=GRADESCOPE_CPU):
 
 def on(machine, command, environment=None, within=(), **options):
     """Run ``command`` on the simulated ``machine`` (``within``: the prefix
-    of :func:`container`, for Gradescope's sizes)."""
+    of a :func:`container`, for Gradescope's sizes)."""
     prefix, own, _ = MACHINES[machine]
     env = dict(os.environ, **own, **(environment or {}))
     return subprocess.run(list(within) + prefix + command, env=env, capture_output=True,

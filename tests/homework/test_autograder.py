@@ -28,7 +28,7 @@ import pytest
 from robots.homework import autograder, grade, manifest, sandbox
 
 from conftest import ROOT
-from isolation_kit import MACHINES, on, processes_with, token
+from isolation_kit import SHARED, MACHINES, container, filling, on, processes_with, token
 from submission_kit import ALL, reference
 
 
@@ -60,11 +60,11 @@ def layout(root, bundle):
     return root
 
 
-def run_autograder(root, machine="bubblewrap", **environment):
+def run_autograder(root, machine="bubblewrap", within=(), **environment):
     environment = {"PATH": "/usr/bin:/bin", "DQ8_AUTOGRADER_ROOT": str(root),
                    "DQ8_AUTOGRADER_PYTHON": sys.executable, **environment}
     return on(machine, ["bash", str(root / "source" / "run_autograder")], environment,
-              timeout=900)
+              within=within, timeout=900)
 
 
 def test_the_zip_holds_the_grader_and_no_reference_solution(bundle):
@@ -329,6 +329,33 @@ def test_a_process_left_behind_cannot_rewrite_results_json(bundle, tmp_path, mac
                    if line.endswith("criteria passed"))
     assert printed == f"{results['score']}/{len(ALL)} criteria passed"
     assert results["score"] < len(ALL) and len(results["tests"]) == len(ALL)
+
+
+@pytest.mark.grading
+def test_on_gradescope_a_run_that_fills_the_disk_is_stopped_and_graded(bundle, tmp_path):
+    """In Gradescope's container as it is sized (768 MB and half a CPU, in
+    cgroups of their own; Docker without CAP_SYS_ADMIN), a submission whose
+    package, at import, litters every place every user may write to and
+    then fills the disk (isolation_kit.filling): each run is stopped at the
+    disk budget, results.json says so in every test, and nothing it wrote
+    is left in those places (it could write in none of them)."""
+    root = layout(tmp_path / "autograder", bundle)
+    reference(root / "submission")
+    package = root / "submission" / "robots" / "__init__.py"
+    package.write_text(filling() + package.read_text())
+    with container() as (within, memory):
+        result = run_autograder(root, "Docker without CAP_SYS_ADMIN", within=within)
+        used = int((memory / "memory.max_usage_in_bytes").read_text())
+    assert result.returncode == 0, result.stderr
+    assert 0 < used < 768 << 20, used    # it ran in the container, and fit
+    results = graded(root)
+    assert results["extra_data"]["isolation"] == "unprivileged-user"
+    assert results["score"] == 0 and len(results["tests"]) == len(ALL)
+    words = f"the run was stopped at {sandbox.Limits().words('disk')}"
+    assert all(words in test["output"] for test in results["tests"]), results["tests"]
+    for place in SHARED:
+        assert not [name for name in os.listdir(place) if name.startswith(("dq8-fill",
+                                                                            "dq8-litter"))]
 
 
 def test_where_nothing_can_isolate_it_grades_nothing(bundle, tmp_path):
