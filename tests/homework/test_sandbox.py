@@ -15,6 +15,7 @@ run, nothing runs.
 """
 import json
 import os
+import re
 import shlex
 import shutil
 import signal
@@ -600,3 +601,20 @@ def test_an_open_class_folder_is_a_real_leak(open_class):
     found = classmate_found(json.loads(result.stdout.strip().splitlines()[-1]))
     assert found["read"][str(open_class)] == ["alice", "bob"]
     assert found["read"][f"{open_class}/bob/secret.txt"] == "bob's answers"
+
+
+def test_the_instructors_page_says_what_the_grader_says(monkeypatch):
+    """The isolation section quotes the grader's own words for a run
+    stopped at a budget, a full /tmp, and an open class folder."""
+    page = re.sub(r"\s+", " ", (ROOT / "book" / "instructors.md").read_text())
+    limits = sandbox.Limits()
+    for words in (f"the run was stopped at {limits.words('disk')}",
+                  f"at {limits.words('files')}",
+                  f"No space left on device (at FILE:LINE in FUNCTION): it reached "
+                  f"{limits.words('disk')}",
+                  "chmod -R o= /path/to/the/course"):
+        assert words in page, words
+    monkeypatch.setattr(sandbox, "reachable_by_all", lambda path: True)
+    refusal = sandbox.open_folders_problem(["/srv/class"],
+                                           sandbox.Isolation("unprivileged-user", ""))
+    assert f"error: {refusal}" in page
