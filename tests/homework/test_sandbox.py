@@ -618,3 +618,23 @@ def test_the_instructors_page_says_what_the_grader_says(monkeypatch):
     refusal = sandbox.open_folders_problem(["/srv/class"],
                                            sandbox.Isolation("unprivileged-user", ""))
     assert f"error: {refusal}" in page
+
+
+def test_where_no_python_every_user_can_read_can_be_made_the_grader_says_how_to_fix_it(
+        tmp_path):
+    """As an unprivileged user, with a temporary folder closed to other
+    users (TMPDIR in a 0700 folder), the runs' Python cannot be made
+    readable: the grader refuses, says why and what to do, and runs
+    nothing (never falls back silently to no isolation)."""
+    closed = tmp_path / "closed-tmp"
+    closed.mkdir(mode=0o700)
+    submission = starter.write_submission(tmp_path / "sub", strip=True)
+    result = on("no bubblewrap", [sys.executable, "-m", "robots.homework.grade",
+                                  str(submission), "--out", str(tmp_path / "out")],
+                {"TMPDIR": str(closed)}, timeout=300)
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    message = " ".join(result.stderr.split())
+    assert "a fresh unprivileged user: the grader cannot prepare a Python every user can " \
+           f"read: the temporary folder {closed} is closed to other users; run the grader " \
+           "with TMPDIR set to a folder every user may pass through" in message, message
+    assert not (tmp_path / "out" / "sub.json").exists()
