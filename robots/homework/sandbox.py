@@ -364,7 +364,7 @@ def _make_view(executable, need):
     site.mkdir(parents=True)
     (folder / "bin").mkdir()
     copier, environment = Copier(), ()
-    prefix, parts = installation(executable)
+    prefix, parts = installation(executable) if need != "own" else (None, ())
     if not all(usable(part, need) for part in parts):
         # The interpreter's installation, copied: its shared library is found
         # by the path built into the interpreter unless LD_LIBRARY_PATH says.
