@@ -11,7 +11,10 @@ limits the runner set.
 Then the same Sandbox on each machine it may find (simulated here, see
 isolation_kit.py): a process the submission leaves behind is dead before
 the run returns and cannot touch the results; where nothing can isolate a
-run, nothing runs.
+run, nothing runs; a run is stopped at the disk budget wherever it writes,
+and nothing of it is left anywhere on the machine; the runs' Python works
+from a checkout in a private home or after chmod -R o=; with --each, a
+classmate's submission is out of every run's reach.
 """
 import json
 import os
