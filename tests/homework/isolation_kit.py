@@ -49,6 +49,9 @@ MACHINES = {
     "no bubblewrap": ([], MISSING_BWRAP, "unprivileged-user"),
     "nothing possible": ([UNSHARE, "--user", "--map-root-user"], MISSING_BWRAP, "none"),
 }
+#: The machines that run a submission, each in its own mode.
+WRITING_MACHINES = ["bubblewrap", "no CAP_SYS_ADMIN", "Docker without CAP_SYS_ADMIN",
+                    "no bubblewrap"]
 #: Gradescope's container: 768 MB and half a CPU (its documented default).
 GRADESCOPE_MEMORY, GRADESCOPE_CPU = 768 << 20, 0.5
 CGROUPS = Path("/sys/fs/cgroup")

@@ -12,9 +12,9 @@ Then the same Sandbox on each machine it may find (simulated here, see
 isolation_kit.py): a process the submission leaves behind is dead before
 the run returns and cannot touch the results; where nothing can isolate a
 run, nothing runs; a run is stopped at the disk budget wherever it writes,
-and nothing of it is left anywhere on the machine; the runs' Python works
-from a checkout in a private home or after chmod -R o=; with --each, a
-classmate's submission is out of every run's reach.
+and nothing of it is left anywhere on the machine; with --each, a
+classmate's submission is out of every run's reach (and, in
+test_private_checkout.py, the runs' Python works wherever the checkout is).
 """
 import json
 import os
@@ -34,8 +34,8 @@ import pytest
 from robots.homework import grade, manifest, sandbox, starter
 
 from conftest import ROOT, SOLUTIONS
-from isolation_kit import (FILL_GOAL, MACHINES, SHARED, filling, on, owned_by,
-                           processes_with, run_one)
+from isolation_kit import (FILL_GOAL, MACHINES, SHARED, WRITING_MACHINES, filling, on,
+                           owned_by, processes_with, run_one)
 
 #: What a submission may import (the homework's list), by import name.
 IMPORTS = list(manifest.IMPORT_NAMES.values())
@@ -259,10 +259,6 @@ def test_a_run_has_no_groups_and_no_way_back_to_root(machine):
 # as an unprivileged user every such place of the machine is closed to its
 # uid, its own folder is watched, and all it owns is removed afterwards.
 
-WRITING_MACHINES = ["bubblewrap", "no CAP_SYS_ADMIN", "Docker without CAP_SYS_ADMIN",
-                    "no bubblewrap"]
-
-
 def said(report, head):
     """The submission's printed lines that start with ``head``, the rest of each."""
     return [line[len(head) + 1:] for line in report["stdout"].splitlines()
@@ -430,78 +426,6 @@ def test_the_budget_counts_every_way_of_holding_disk():
         held.wait(timeout=10)
         sandbox.remove_all_of(uid, ["/var/tmp"])
         shutil.rmtree(work)
-
-
-# ------------------------------------------ wherever the checkout is --
-# The runs' Python must work for a fresh uid wherever the grader's checkout
-# and its .venv are: in a home closed to other users (root's is 0700 here,
-# and so are new homes on current Debian and Ubuntu), or after the
-# hardening advice (chmod -R o= on the checkout). A copy of the checkout's
-# grader in such a place, with a .venv of the grader's interpreter holding
-# the homework's packages, runs on each machine: the mode is the machine's
-# (no fall-back), every package imports from its files, and the checkout
-# stays out of the run's reach.
-
-PRIVATE_LAYOUTS = ["a 0700 home", "chmod -R o="]
-
-
-def copy_tree(source, destination, link):
-    """``source`` copied to ``destination`` (``link``: hard links, no data)."""
-    shutil.copytree(source, destination, symlinks=True,
-                    ignore=shutil.ignore_patterns("__pycache__"),
-                    copy_function=os.link if link else shutil.copy2)
-
-
-@pytest.fixture(scope="module", params=PRIVATE_LAYOUTS)
-def private_checkout(request):
-    """(python, checkout): the grader's files and a .venv in a private place.
-    For the chmod the packages are real copies (it would change the
-    originals' modes through hard links)."""
-    layout = request.param
-    top = Path(tempfile.mkdtemp(prefix="dq8-test-private-"))
-    top.chmod(0o755)
-    home = top / "home"
-    home.mkdir(mode=0o700 if layout == "a 0700 home" else 0o755)
-    checkout = home / "dq8"
-    try:
-        for part in ("robots", "tests/homework", "notebooks/solutions"):
-            copy_tree(ROOT / part, checkout / part, link=False)
-        base = Path(getattr(sys, "_base_executable", sys.executable))
-        subprocess.run([str(base), "-m", "venv", "--without-pip", str(checkout / ".venv")],
-                       check=True, timeout=120)
-        site = next((checkout / ".venv" / "lib").glob("python*/site-packages"))
-        for entry in sandbox.site_entries(manifest.PACKAGES):
-            if entry.is_dir():
-                copy_tree(entry, site / entry.name, link=layout == "a 0700 home")
-            else:
-                shutil.copy2(entry, site / entry.name)
-        (site / "dq8-course.pth").write_text(f"{checkout}\n")   # as the editable install
-        if layout == "chmod -R o=":
-            subprocess.run(["chmod", "-R", "o=", str(checkout)], check=True)
-        yield checkout / ".venv" / "bin" / "python", checkout
-    finally:
-        shutil.rmtree(top, ignore_errors=True)
-
-
-@pytest.mark.parametrize("machine", WRITING_MACHINES)
-def test_the_runs_python_works_from_a_private_checkout(private_checkout, machine):
-    python, checkout = private_checkout
-    reference = checkout / "notebooks" / "solutions" / "vs050_common.py"
-    report = run_one(machine, kind="importing", python=python, cwd=checkout,
-                     forbidden=reference)
-    assert report["mode"] == MACHINES[machine][2], report["description"]
-    found = json.loads(report["heard"][0])
-    for name in IMPORTS:
-        assert str(found[name]).endswith((".py", ".so")), (name, found[name])   # not a namespace
-    assert found["forbidden"] in ("Permission denied", "No such file or directory")
-    # The test of a process left behind, which failed from a clone in a 0700
-    # folder (its Python unreachable, the grader fell back to no isolation).
-    if checkout.parent.stat().st_mode & 0o077:
-        return       # the chmod: the imports above are its test
-    report = run_one(machine, python=python, cwd=checkout)
-    assert report["mode"] == MACHINES[machine][2], report["description"]
-    assert report["heard"] == [f"left behind as uid {report['uid']}\nthe runner goes on\n"]
-    assert report["alive_later"] == [] and report["target"] == "graded\n"
 
 
 # -------------------------------------------------------- a classmate --
