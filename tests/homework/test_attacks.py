@@ -276,8 +276,7 @@ def test_hidden_inputs_cannot_be_read_at_import(tmp_path):
     assert "/grader/request.json" in seen["read"] and "/grader/runner.py" in seen["read"], seen
     assert seen["found"] == [], seen["found"]
     assert set(seen["keys"]) <= {"kind", "part", "calls_fd", "answers_fd", "limits", "uid",
-                                 "record_fd", "submission", "figures", "workdir",
-                                 "font_list"}, seen["keys"]
+                                 "submission", "figures", "workdir", "font_list"}, seen["keys"]
 
 
 def test_a_hard_coded_trajectory_without_the_work_gets_nothing_for_motion(tmp_path):
