@@ -227,6 +227,8 @@ class Run:
     def stopped(self):
         """Why the run ended before a step it did not record."""
         outcome = self.outcome
+        if outcome.stopped_at:       # a budget of the sandbox's (sandbox.Budget)
+            return f"the run was stopped at {self.limits.words(outcome.stopped_at)}"
         if outcome.timed_out:
             where = f" {AWAITED.get(self.awaited, self.awaited)}" if self.awaited else ""
             why = (f"the run was stopped at the time limit of {self.time_limit:g} s{where} "
@@ -285,7 +287,7 @@ class Run:
         if error.get("where"):
             text += f" (at {self.text(str(error['where']))})"
         limit = error.get("limit")
-        if limit in ("memory", "file_size", "processes"):
+        if limit in ("memory", "file_size", "processes", "disk"):
             text += f": it reached {self.limits.words(limit)}"
         return text
 

@@ -333,7 +333,8 @@ def test_seeded_messages_name_the_mistake(seeded):
     assert text in reasons(report)[criteria(key).pop()], reasons(report)
     if name == "flipped plane normal":
         # The instructors' page shows this report, abridged where it says (...).
-        example = PAGE.read_text().split("```text\n")[1].split("```")[0]
+        example = next(block.split("```")[0] for block in PAGE.read_text().split("```text\n")
+                       if "FAIL   2 planes" in block.split("```")[0])
         printed = reports.format_report(report).splitlines()
         for line in example.splitlines():
             shown = line.split("(...)")[0]

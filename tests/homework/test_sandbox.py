@@ -512,7 +512,7 @@ def test_a_classmates_submission_is_out_of_every_runs_reach(open_class, tmp_path
                              f"{open_class}/bob": "Permission denied",
                              f"{open_class}/bob/secret.txt": "Permission denied"}
     uids = [{run["uid"] for run in report["runs"].values()} for report in (alice, bob)]
-    assert len(uids[0]) == len(uids[1]) == 3 and not uids[0] & uids[1]
+    assert len(uids[0]) == len(uids[1]) == len(runs.KINDS) and not uids[0] & uids[1]
     assert min(uids[0] | uids[1]) >= sandbox.UID_BASE
 
 
