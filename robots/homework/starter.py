@@ -94,8 +94,7 @@ def criteria_lines(t):
         f"{t.FIGURE_POINTS} points), showing what the grader's own run shows "
         f"within {t.FIGURE_TOLERANCE:.0%} of its largest value, whatever the plot type;",
         f"smooth: on the homework's own targets, no joint velocity changes by more "
-        f"than {t.MAX_VELOCITY_STEP_CUBE:g} rad/s (part 1) or "
-        f"{t.MAX_VELOCITY_STEP_SPHERE:g} rad/s (part 2) from one step to the next "
+        f"than {t.MAX_VELOCITY_CHANGE:g} rad/s within any {t.SMOOTHNESS_WINDOW} steps "
         f"(the steps where a new target takes over left out).",
     ]
 
