@@ -252,10 +252,7 @@ def check_cube_ends(plane_run, inputs):
 def shaft_signals(q):
     """(distance of the shaft's line to p2, where along the shaft from the
     flange its point nearest p2 is) at each sample [m]."""
-    flange, tip, direction = hw.shaft(q)
-    distance = np.linalg.norm(np.cross(hw.SPHERE_CENTRE - tip, direction), axis=1)
-    along = np.einsum("ij,ij->i", hw.SPHERE_CENTRE - flange, direction)
-    return distance, along
+    return rubric.shaft_signals(*hw.shaft(q), hw.SPHERE_CENTRE)
 
 
 def check_sphere(sphere_run, inputs):
@@ -303,23 +300,14 @@ def check_smooth(part_run):
 def figure_signals(kind, q):
     """What the figures must show for the run ``q`` on the homework's
     targets, as the grader computes it: {shows: [(name, signal per sample)]}."""
-    flange, tips, direction = hw.shaft(q)
+    tips = hw.shaft(q)[1]
     targets = homework_targets(kind)
-    tracked = np.minimum(np.arange(len(q)) // hw.STEPS_PER_TARGET, len(targets) - 1)
-    error = tips - targets[tracked]
-    signals = {"task error": [(f"the task error's {axis} component", error[:, n])
-                              for n, axis in enumerate("xyz")]
-               + [("the task error's norm", np.linalg.norm(error, axis=1))]}
     if kind == "plane":
-        signals["faces"] = [(f"face {name}", column) for name, column in
-                            zip(hw.CUBE_FACE_NAMES, rubric.cube_distances(
-                                tips, hw.CUBE_CENTRE, hw.CUBE_HALF_SIDE).T)]
-    else:
-        distance, _ = shaft_signals(q)
-        signals["shaft distance"] = [("the shaft's distance to the centre", distance),
-                                     ("the shaft's distance to the sphere",
-                                      distance - hw.SPHERE_RADIUS)]
-    return signals
+        faces = zip(hw.CUBE_FACE_NAMES,
+                    rubric.cube_distances(tips, hw.CUBE_CENTRE, hw.CUBE_HALF_SIDE).T)
+        return figures.signals(tips, targets, hw.STEPS_PER_TARGET, faces=faces)
+    return figures.signals(tips, targets, hw.STEPS_PER_TARGET,
+                           shaft_distance=shaft_signals(q)[0], radius=hw.SPHERE_RADIUS)
 
 
 def check_figures(figure_run, part_run, inputs):

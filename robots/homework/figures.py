@@ -5,13 +5,39 @@ What a script saved comes from its run (``runner.run_script``): the PNG
 files it wrote and, for every ``savefig``, the y values of every curve of
 every axes. The signals to compare them with come from the caller: the
 grader computes them from its own run of the task with the parameters the
-script was given (``criteria.py``), the self-check takes them from its data.
+script was given (``criteria.py``), the self-check from the runs of the
+grader's loop that ``make starter`` stored; both through :func:`signals`.
 Plain numpy; the students' self-check carries this module as it is.
 """
 import numpy as np
 
 #: A curve may be drawn in metres or in millimetres.
 UNITS = (1.0, 1e3)
+
+
+def signals(tips, targets, steps_per_target, faces=None, shaft_distance=None, radius=None):
+    """What a part's figures must show for one run: {what a figure shows:
+    [(name, signal per sample)]}, from the run's own signals.
+
+    :param tips: (N, 3) the tool tip at each sample [m].
+    :param targets: (S, 3) the targets, each tracked for ``steps_per_target``
+        samples, the last to the end.
+    :param faces: part 1: [(face name, the tip's signed distance to it per sample)].
+    :param shaft_distance: part 2: the shaft line's distance to the sphere's
+        centre per sample, and ``radius`` the sphere's [m].
+    """
+    tracked = np.minimum(np.arange(len(tips)) // steps_per_target, len(targets) - 1)
+    error = np.asarray(tips) - np.asarray(targets)[tracked]
+    found = {"task error": [(f"the task error's {axis} component", error[:, n])
+                            for n, axis in enumerate("xyz")]
+             + [("the task error's norm", np.linalg.norm(error, axis=1))]}
+    if faces is not None:
+        found["faces"] = [(f"face {name}", distance) for name, distance in faces]
+    if shaft_distance is not None:
+        found["shaft distance"] = [("the shaft's distance to the centre", shaft_distance),
+                                   ("the shaft's distance to the sphere",
+                                    shaft_distance - radius)]
+    return found
 
 
 def shows(curve, signal, points, tolerance):

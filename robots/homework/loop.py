@@ -127,11 +127,12 @@ def own_step(kind, q, target, parameters, shape):
     return control_signal(tip, jacobian, found.W, found.w, target, parameters)
 
 
-def own_run(kind, targets, parameters):
+def own_run(kind, targets, parameters, shape=None):
     """The grader's run of the task on ``targets`` with ``parameters`` (gain,
-    damping, VFI gain), the homework's cube or sphere, without any
-    submission: what a correct submission's own loop gives, (N + 1, 6)."""
-    shape = homework_shape(kind, parameters[2])
+    damping, VFI gain), the homework's cube or sphere (or ``shape``, call
+    arguments as :func:`homework_shape` gives them), without any submission:
+    what a correct submission's own loop gives, (N + 1, 6)."""
+    shape = shape or homework_shape(kind, parameters[2])
     q = [hw.INITIAL_Q.copy()]
     for k in range(len(hw.SEGMENT_ENDS) * hw.STEPS_PER_TARGET):
         target = targets[k // hw.STEPS_PER_TARGET]

@@ -156,6 +156,16 @@ def judge_through_sphere(distance, along, radius, shaft_length, tau, tolerance):
                   f"on the shaft")
 
 
+def shaft_signals(flange, tip, direction, centre):
+    """(distance of the shaft's line to ``centre``, where along the shaft from
+    the flange its point nearest ``centre`` is) at each sample [m], from the
+    flange, the tip and the shaft's unit direction (flange to tip), (N, 3) each."""
+    centre = np.asarray(centre, dtype=float)
+    distance = np.linalg.norm(np.cross(centre - tip, direction), axis=1)
+    along = np.einsum("ij,ij->i", centre - flange, direction)
+    return distance, along
+
+
 def cube_distances(tips, centre, half_side):
     """Signed distance of each tip to the faces of an axis-aligned cube, one
     column per face (x min, x max, y min, y max, z min, z max), inside positive."""
