@@ -205,7 +205,6 @@ def _simulate(targets, segment_duration, parameters):
                             radius=SPHERE_RADIUS)
 
 
-# BEGIN SOLUTION: the reference solution's analysis of the start and its plotting helpers
 def entry_bound(simulation):
     """The distance the VFI allows at most while the line is still outside.
 
@@ -236,6 +235,7 @@ def insertion_depth(simulation):
     return np.array(depths)
 
 
+# BEGIN SOLUTION: the reference solution's analysis of each step
 def step_remainders(simulation):
     """What each step's VFI row did not predict, as a distance [m].
 
@@ -258,6 +258,7 @@ def step_remainders(simulation):
         predicted = d + simulation.tau * (J_D @ u)[0] / (2 * d)
         remainders[k] = simulation.shaft_distance[k + 1] - predicted
     return remainders
+# END SOLUTION
 
 
 def end_errors(simulation):
@@ -268,6 +269,7 @@ def end_errors(simulation):
 
 def plot_shaft_distance(simulation, ax):
     """Draw the shaft line's distance to p2 against the 5 mm radius."""
+    # BEGIN SOLUTION: draw the shaft line's distance to the sphere's centre against time, with the radius
     ax.plot(simulation.time, 1e3 * simulation.shaft_distance, color="C0",
             label="shaft line to $p_2$")
     ax.axhline(1e3 * simulation.radius, color="k", linewidth=1,
@@ -277,10 +279,12 @@ def plot_shaft_distance(simulation, ax):
            xlim=(simulation.time[0], simulation.time[-1]), ylim=(0, None))
     ax.grid(True, linewidth=0.5, alpha=0.5)
     ax.legend(loc="upper right", fontsize="small")
+    # END SOLUTION
 
 
 def plot_entry(simulation, hold, ax, duration=1.0):
     """Draw the first ``duration`` seconds: the task, the hold run, the bound."""
+    # BEGIN SOLUTION: draw the first seconds of the task and of the hold run, with the VFI's bound
     for run, style in ((hold, dict(color="C1", label="tip told to stay")),
                        (simulation, dict(color="C0", label="the task"))):
         shown = run.time <= duration + 1e-9
@@ -294,7 +298,7 @@ def plot_entry(simulation, hold, ax, duration=1.0):
            ylim=(0, None))
     ax.grid(True, linewidth=0.5, alpha=0.5)
     ax.legend(loc="lower left", fontsize="small")
-# END SOLUTION
+    # END SOLUTION
 
 
 def make_figures(simulation, hold=None):

@@ -207,9 +207,9 @@ def step_remainders(simulation):
     return np.array(remainders)
 
 
-# BEGIN SOLUTION: the plotting helpers of the reference solution
 def plot_plane_distances(simulation, axes):
     """Draw the tip's signed distance to each plane, one plane per axes."""
+    # BEGIN SOLUTION: draw the tip's signed distance to each plane, one plane per axes
     for p, ax in enumerate(np.ravel(axes)):
         ax.plot(simulation.time, 1e3 * simulation.distances[:, p], color="C0")
         ax.axhline(0.0, color="k", linewidth=1)
@@ -221,10 +221,12 @@ def plot_plane_distances(simulation, axes):
         ax.set_xlabel("time [s]")
     for ax in np.asarray(axes)[:, 0]:
         ax.set_ylabel("distance [mm]")
+    # END SOLUTION
 
 
 def plot_end_point_distance(simulation, ax):
     """Draw the tip's distance to the expected end point of each segment."""
+    # BEGIN SOLUTION: draw the tip's distance to where each segment should end, against time
     expected = simulation.expected_ends[simulation.target_index]
     ax.plot(simulation.time, 1e3 * np.linalg.norm(simulation.tip - expected, axis=1),
             color="k", linewidth=1.5)
@@ -232,7 +234,7 @@ def plot_end_point_distance(simulation, ax):
     ax.set(xlabel="time [s]", ylabel="tip - nearest cube point [mm]",
            xlim=(simulation.time[0], simulation.time[-1]), ylim=(0, None))
     ax.grid(True, linewidth=0.5, alpha=0.5)
-# END SOLUTION
+    # END SOLUTION
 
 
 def make_figures(simulation):
