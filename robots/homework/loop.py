@@ -29,6 +29,11 @@ tolerances = manifest.load_tolerances()
 MODEL_CALLS = "VS050RobotDH.kinematics()'s fkm(q) and pose_jacobian(q)"
 ROW_CALLS = {"plane": "plane_constraint(robot, planes, vfi_gain)(q)",
              "sphere": "sphere_constraint(robot, vfi_gain, centre, radius)(q)"}
+#: How the rows of a submission that uses its own VFI gain are named (its
+#: DEFAULTS' ``own``, where the call gave ``given``); the self-check's data
+#: carries these words.
+OWN_GAIN_WORDS = ("its VFI gain is {own:g} (your DEFAULTS), not the vfi_gain {given:g} it "
+                  "was given: use the argument")
 
 
 def homework_shape(kind, vfi_gain):
@@ -75,8 +80,7 @@ def mistaken_rows(kind, q, shape, homework=None, own_gain=None):
         wrong.append((ignored + ": build the row(s) from the arguments",
                       own_rows(kind, q, dict(homework, vfi_gain=shape["vfi_gain"]))[0]))
     if own_gain is not None and own_gain != shape["vfi_gain"]:
-        wrong.append((f"its VFI gain is {own_gain:g} (your DEFAULTS), not the vfi_gain "
-                      f"{shape['vfi_gain']:g} it was given: use the argument",
+        wrong.append((OWN_GAIN_WORDS.format(own=own_gain, given=shape["vfi_gain"]),
                       own_rows(kind, q, dict(shape, vfi_gain=own_gain))[0]))
     count = 6 if kind == "plane" else 1
     return [[(words, found.W[i], found.w[i]) for words, found in wrong] for i in range(count)]

@@ -130,7 +130,8 @@ def load_tolerances(path=TOLERANCES):
 #: The modules of robots/homework that grade a submission: the Gradescope
 #: bundle carries these (with autograder.py), and no other (the starter
 #: generator is not one). The students' self-check carries far fewer
-#: (selfcheck.py): none that computes a VFI row or a step of the loop.
+#: (selfcheck_build.JUDGE_MODULES), none that computes a pose, a VFI row or
+#: a step of the loop, and the values of those at public inputs instead.
 GRADER_MODULES = ("__init__.py", "manifest.py", "geometry.py", "dualquat.py", "rubric.py",
                   "rows.py", "figures.py", "report.py", "conversation.py", "inputs.py",
                   "loop.py", "fonts.py", "runs.py", "criteria.py", "sandbox.py", "runner.py",

@@ -33,7 +33,7 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from . import manifest, selfcheck
+from . import manifest, selfcheck_build
 
 STARTER_NAME = "dq8_homework_starter"
 
@@ -120,6 +120,19 @@ def readme():
         f"{t.SPHERE_TARGET_Z[0]:g} to {t.SPHERE_TARGET_Z[1]:g} m. A motion that does not approach its targets (each "
         f"segment ending at most {t.APPROACH_FRACTION:g} times as far from its "
         f"target as it started) earns no criterion about its motion.", 76)
+    check = textwrap.fill(
+        "Check your work with python check.py, in this folder. It judges your files with "
+        "the grader's own judge and numbers, criterion by criterion, on public inputs: "
+        "your model at public configurations, your rows for the homework's cube and "
+        "sphere and for moved ones with other VFI gains, your figures for public "
+        "parameters, each against the values the grader's own code gives there (in "
+        "dq8_check/, which holds no solution); and your motion, with your DEFAULTS on the "
+        "homework's targets and on other public targets, as your own control loop runs "
+        "it. What it does not check: the grader's own inputs, drawn afresh for each "
+        "grading, nor the motion in the grader's own loop, which moves the robot by its "
+        "own arithmetic with your gains (so a loop of yours that goes wrong costs the "
+        "motion here, only the figures there). It builds your rows with your own robot, "
+        "so fix criterion 1 first. You need not hand dq8_check/ in.", 76)
     install = " ".join(pinned(name) for name in ("dqrobotics", "quadprog", "numpy",
                                                   "matplotlib"))
     return f"""DQ8 homework: starter files
@@ -161,7 +174,7 @@ all from homework_tolerances.py:
 
 {hidden}
 
-Check your work as the grader would, on the homework's own inputs: python check.py
+{check}
 
 Hand in this whole folder (zipped), with the same file names.
 """
@@ -336,7 +349,7 @@ def write_submission(folder, strip=True):
         (folder / file.path).write_text(text)
     if strip:
         (folder / "README.txt").write_text(readme())
-        selfcheck.write(folder, (folder / "homework_tolerances.py").read_text())
+        selfcheck_build.write(folder, (folder / "homework_tolerances.py").read_text())
     return folder
 
 

@@ -44,7 +44,7 @@ def _human(size):
 #: Folders that tools make (environments, version control, caches): never
 #: the student's work, skipped with everything in them, and said so.
 TOOL_FOLDERS = (".venv", "venv", ".git", "__pycache__", ".ipynb_checkpoints", "__MACOSX",
-                "dq8_check")   # the last: the self-check's copy of the grader
+                "dq8_check")   # the last: the self-check's judge and data
 #: The longest name of a file or folder most file systems take [bytes].
 MAX_NAME = 255
 
