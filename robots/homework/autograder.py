@@ -38,7 +38,8 @@ import textwrap
 import zipfile
 from pathlib import Path
 
-from . import fonts, grade, manifest, report as reports, sandbox
+from . import grade, manifest, report as reports, sandbox
+from .fonts import load_font_list, save_font_list
 
 HERE = Path(__file__).resolve().parent
 #: The modules of this package the bundle carries: those that grade, and this one.
@@ -47,10 +48,10 @@ GRADER_FILES = manifest.GRADER_MODULES + ("autograder.py",)
 #: grader needs no other).
 PACKAGES = manifest.PACKAGES
 #: The criteria that judge the grader's hidden inputs (its configurations,
-#: targets, cube, sphere and gain): ``build --after-due-date`` shows them to
+#: targets, cube, sphere, gain and figure parameters): ``build --after-due-date`` shows them to
 #: students only after the due date.
-HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "sphere_row",
-                         "sphere", "sphere_targets")
+HIDDEN_INPUT_CRITERIA = ("model", "plane_rows", "cube", "cube_ends", "plane_figures",
+                         "sphere_row", "sphere", "sphere_targets", "sphere_figures")
 #: What of /autograder other users may still read once grading starts: the
 #: venv, the runs' Python. All else (the grader in source/, the submission,
 #: results/, submission_metadata.json with the students' names) is root's.
@@ -245,7 +246,7 @@ def run(root, after_due_date=False):
     if os.geteuid() == 0:
         close_to_others(root)
     # For the instructor (Gradescope shows the autograder's stdout to them only).
-    fonts_from_setup = fonts.load_font_list(root / "source" / FONT_LIST, isolation.mode)
+    fonts_from_setup = load_font_list(root / "source" / FONT_LIST, isolation.mode)
     print("font list: " + ("the one setup.sh built" if fonts_from_setup else
                            "built for this grading (setup.sh built none for this isolation)"))
     if isolation.mode == "none":
@@ -278,7 +279,7 @@ def fonts(root):
     if isolation.mode == "none":
         sys.exit(f"no font list: the autograder cannot isolate a run here "
                  f"({isolation.description})")
-    mode = fonts.save_font_list(Path(root) / "source" / FONT_LIST,
+    mode = save_font_list(Path(root) / "source" / FONT_LIST,
                                 sandbox.Sandbox(isolation=isolation), grade.DEFAULT_TIME_LIMIT)
     if mode is None:
         sys.exit("no font list: its run gave none")

@@ -26,9 +26,10 @@ from pathlib import Path
 import pytest
 
 from robots.homework import autograder, grade, manifest, sandbox
+from robots.homework.fonts import load_font_list
 
 from conftest import ROOT
-from isolation_kit import MACHINES, on, processes_with, token
+from isolation_kit import SHARED, MACHINES, container, filling, on, processes_with, token
 from submission_kit import ALL, reference
 
 
@@ -60,11 +61,11 @@ def layout(root, bundle):
     return root
 
 
-def run_autograder(root, machine="bubblewrap", **environment):
+def run_autograder(root, machine="bubblewrap", within=(), **environment):
     environment = {"PATH": "/usr/bin:/bin", "DQ8_AUTOGRADER_ROOT": str(root),
                    "DQ8_AUTOGRADER_PYTHON": sys.executable, **environment}
     return on(machine, ["bash", str(root / "source" / "run_autograder")], environment,
-              timeout=900)
+              within=within, timeout=900)
 
 
 def test_the_zip_holds_the_grader_and_no_reference_solution(bundle):
@@ -248,7 +249,7 @@ def test_run_autograder_grades_the_reference_on_each_machine(bundle, tmp_path, m
     assert results["extra_data"]["isolation"] == mode
     assert results["output"].startswith(f"isolation: {mode}: ")
     assert [test["name"].split(":")[0] for test in results["tests"]] == [
-        f"{number} {key}" for number, key, _ in grade.CRITERIA]
+        f"{number} {key}" for number, key, _ in manifest.CRITERIA]
     assert all(test["score"] == test["max_score"] == 1 and test["status"] == "passed"
                for test in results["tests"]), results
     assert results["score"] == len(ALL)
@@ -290,9 +291,9 @@ def test_the_font_list_setup_builds_is_the_one_each_grading_uses(bundle, tmp_pat
                   {mode: {"name": "../../../etc/passwd", "text": "x"}},
                   {mode: "fontlist-v390.json"}):
         (root / "source" / autograder.FONT_LIST).write_text(json.dumps(other))
-        assert not grade.load_font_list(root / "source" / autograder.FONT_LIST, mode), other
+        assert not load_font_list(root / "source" / autograder.FONT_LIST, mode), other
     (root / "source" / autograder.FONT_LIST).write_text("{not json")
-    assert not grade.load_font_list(root / "source" / autograder.FONT_LIST, mode)
+    assert not load_font_list(root / "source" / autograder.FONT_LIST, mode)
 
 
 LEFT_BEHIND = '''import os as _os
@@ -331,6 +332,33 @@ def test_a_process_left_behind_cannot_rewrite_results_json(bundle, tmp_path, mac
     assert results["score"] < len(ALL) and len(results["tests"]) == len(ALL)
 
 
+@pytest.mark.grading
+def test_on_gradescope_a_run_that_fills_the_disk_is_stopped_and_graded(bundle, tmp_path):
+    """In Gradescope's container as it is sized (768 MB and half a CPU, in
+    cgroups of their own; Docker without CAP_SYS_ADMIN), a submission whose
+    package, at import, litters every place every user may write to and
+    then fills the disk (isolation_kit.filling): each run is stopped at the
+    disk budget, results.json says so in every test, and nothing it wrote
+    is left in those places (it could write in none of them)."""
+    root = layout(tmp_path / "autograder", bundle)
+    reference(root / "submission")
+    package = root / "submission" / "robots" / "__init__.py"
+    package.write_text(filling() + package.read_text())
+    with container() as (within, memory):
+        result = run_autograder(root, "Docker without CAP_SYS_ADMIN", within=within)
+        used = int((memory / "memory.max_usage_in_bytes").read_text())
+    assert result.returncode == 0, result.stderr
+    assert 0 < used < 768 << 20, used    # it ran in the container, and fit
+    results = graded(root)
+    assert results["extra_data"]["isolation"] == "unprivileged-user"
+    assert results["score"] == 0 and len(results["tests"]) == len(ALL)
+    words = f"the run was stopped at {sandbox.Limits().words('disk')}"
+    assert all(words in test["output"] for test in results["tests"]), results["tests"]
+    for place in SHARED:
+        assert not [name for name in os.listdir(place) if name.startswith(("dq8-fill",
+                                                                            "dq8-litter"))]
+
+
 def test_where_nothing_can_isolate_it_grades_nothing(bundle, tmp_path):
     root = layout(tmp_path / "autograder", bundle)
     reference(root / "submission")
@@ -347,13 +375,14 @@ def test_where_nothing_can_isolate_it_grades_nothing(bundle, tmp_path):
 def test_hidden_input_criteria_can_wait_for_the_due_date():
     report = {"passed": 0, "criteria": [
         {"number": number, "key": key, "criterion": text, "passed": False, "reason": "r"}
-        for number, key, text in grade.CRITERIA]}
+        for number, key, text in manifest.CRITERIA]}
     shown = autograder.results(report, [], sandbox.NO_SANDBOX, after_due_date=True)
     visibility = {test["name"].split(":")[0].split()[1]: test["visibility"]
                   for test in shown["tests"]}
     assert {key for key, seen in visibility.items() if seen == "after_due_date"} == set(
         autograder.HIDDEN_INPUT_CRITERIA)
-    assert visibility["planes"] == visibility["smooth"] == "visible"
+    assert {key for key, seen in visibility.items() if seen == "visible"} == {
+        "planes", "plane_smooth", "sphere_smooth"}
 
 
 def test_make_autograder_target_names_the_zip():

@@ -23,14 +23,29 @@ from notebook_cells import run_cells
 #: The counts of the run measured within the budget (2026-12-20:
 #: the lesson 10404 QP solves and 5 figures, the chapter 5243 and 4), plus 15 %.
 CEILINGS = {
-    LESSON: {"qp_solves": 12_000, "figures": 6},
+    # Issue 36 added the flipped normal's three perturbed starts and the
+    # lambda^2 = 10 run on to 12 s: 12404 solves. The kernel CPU time of a
+    # fresh run (the bench's measure, three runs each, 2026-12-23, load
+    # average about 5): main 2.00 to 2.03 s, this 2.09 to 2.27 s, within
+    # the 5 s budget; so the ceiling is the new count plus 15 %.
+    LESSON: {"qp_solves": 14_300, "figures": 6},
     # Issue 23's chapter (the layered pattern beside a wall that keeps moving,
     # the rho and L1 runs, settled 10 s runs, the look-ahead at tau = 0.08 s):
     # 7303 solves. `make bench` on 2026-12-20, quiet, one run after the other:
     # the chapter before it 5.42 s, this one 5.95 s (the lesson, unchanged in
     # its work, 6.79 s: this machine is slower than the one of the 5 s), so
     # the ceiling is the new count plus 15 %, and the budget is the bench's.
-    GOING_FURTHER: {"qp_solves": 8_400, "figures": 5},
+    # Issue 36: the rho runs settle (15 s each, 4500 solves for 600) and run
+    # (d) shows the slack on the joint limits (400): 11603 solves, the slack
+    # QP's blocks filled in place (np.block took half its time). Kernel CPU
+    # (the bench's run_fresh), the chapter and the lesson in turn, three
+    # each, on 2026-12-24 at a load average of 6.8: the chapter 2.24, 2.37,
+    # 2.39 s, the lesson 2.17, 2.17, 2.19 s; main's chapter, at a load of 4.7
+    # to 4.9, 1.67 to 1.76 s, the lesson then 2.03 to 2.07 s. The chapter went
+    # from 0.88 to 1.06 times the lesson, which took 4.3 s on the machine of
+    # the 5 s: about 4.6 s there. Not a quiet machine: `make bench-check` on
+    # one decides.
+    GOING_FURTHER: {"qp_solves": 13_350, "figures": 5},
 }
 
 
