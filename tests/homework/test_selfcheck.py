@@ -8,9 +8,11 @@ through the starter, walked.
   grader's row criteria.
 - The self-check and the grader give the same PASS or FAIL, criterion by
   criterion, on every held-back-style case that needs no hidden input (the
-  reference, the untouched starter, test_grader.py's SEEDED submissions,
-  and the mistakes of the arguments the self-check varies), but for an
-  explicit list of differences, each with its reason.
+  reference, the untouched starter, test_grader.py's SEEDED and CORRECT
+  submissions, test_mistakes.py's MISTAKES, and two more mistakes of the
+  arguments the self-check varies), but for an explicit list of
+  differences, each with its reason; and both name a mistake in the same
+  words.
 - The student's path: the starter with only its listed stubs filled (with
   the reference's bodies, taken from the reference by name) runs as its
   README says, and both the self-check and the grader give 12/12; a static
@@ -33,7 +35,8 @@ from robots.homework.manifest import CRITERIA
 
 from conftest import ROOT
 from submission_kit import criteria, failed, graded, reasons, reference, seed
-from test_grader import SEEDED
+from test_grader import CORRECT, SEEDED
+from test_mistakes import MISTAKES
 
 NUMBER = {key: number for number, key, _ in CRITERIA}
 STUDENT_FILES = [file for file in manifest.FILES if file.student_writes]
@@ -330,31 +333,16 @@ def test_rows_that_call_into_the_starter_fail_in_the_grader(tmp_path, starter_fo
 
 # ---------------------------------------- the self-check agrees with the grader --
 
-#: The mistakes of an argument that the self-check varies, as the grader
-#: does: (file, text in the reference, replacement, the criteria it fails in
-#: both, the words both reports give for the first).
+#: Mistakes of an argument the self-check varies, as the grader does, that
+#: test_mistakes.py's table has not: (file, text in the reference,
+#: replacement, the criteria they fail in both, the words both reports give
+#: for the first).
 ARGUMENTS = {
-    "plane_constraint ignores its planes": (
-        "vs050_plane_constraints.py", "    def constraint(q):\n",
-        "    planes = cube_planes()      # the homework's, whatever was given\n\n"
-        "    def constraint(q):\n",
-        ("plane_rows",), "it is for the homework's own cube, not the planes it was given"),
-    "plane_constraint ignores its vfi_gain": (
-        "vs050_plane_constraints.py",
-        "        return np.vstack(rows), vfi_gain * distances, distances\n",
-        "        return np.vstack(rows), DEFAULTS.vfi_gain * distances, distances\n",
-        # (the script's own run then ignores --vfi-gain too)
-        ("plane_rows", "plane_figures"), "its VFI gain is 5 (your DEFAULTS), not the vfi_gain"),
-    "sphere_constraint ignores its centre and radius": (
-        "vs050_entry_sphere_constraint.py", "    squared_radius = radius ** 2\n",
-        "    centre, radius = SPHERE_CENTRE, SPHERE_RADIUS      # the homework's\n"
-        "    squared_radius = radius ** 2\n",
-        ("sphere_row",), "it is for the homework's own sphere (p2, 5 mm), not the centre and "
-                        "radius it was given"),
     "sphere_constraint ignores its vfi_gain": (
         "vs050_entry_sphere_constraint.py",
         "        w = np.array([vfi_gain * (squared_radius - D)])\n",
         "        w = np.array([DEFAULTS.vfi_gain * (squared_radius - D)])\n",
+        # (the script's own run then ignores --vfi-gain too)
         ("sphere_row", "sphere_figures"), "its VFI gain is 5 (your DEFAULTS), not the vfi_gain"),
     "the scripts ignore their command line": (
         "vs050_common.py",
@@ -363,24 +351,6 @@ ARGUMENTS = {
         "    parameters = defaults\n",
         ("plane_figures", "sphere_figures"),
         "shows the run with your DEFAULTS, not with the parameters the script was given"),
-}
-
-#: Rows with a natural mistake whose own motion still looks right: the
-#: grader's loop stops at its first step, and the self-check must not judge
-#: the student's own run either (its gate: the rows for the homework's shape
-#: with the student's VFI gain). (file, text in the reference, replacement.)
-ROW_MISTAKES = {
-    "the sphere's VFI on the distance, not its square": (
-        "vs050_entry_sphere_constraint.py", "        return J_D, w, np.array([np.sqrt(D)])\n",
-        "        d = np.sqrt(D)\n"
-        "        return J_D / (2 * d), np.array([vfi_gain * (radius - d)]), np.array([d])\n"),
-    "eta_d squared in the plane rows": (
-        "vs050_plane_constraints.py",
-        "        return np.vstack(rows), vfi_gain * distances, distances\n",
-        "        return np.vstack(rows), vfi_gain ** 2 * distances, distances\n"),
-    "a 0.5 mm margin on the sphere's d_safe": (
-        "vs050_entry_sphere_constraint.py", "    squared_radius = radius ** 2\n",
-        "    squared_radius = (radius - 0.0005) ** 2\n"),
 }
 
 #: Where the self-check and the grader cannot agree, and why: {case:
@@ -408,10 +378,17 @@ MODEL_WORDS = {"shaft missing": "the 20 cm shaft (the effector) is missing",
 
 
 def cases():
+    """{case: (file, changes) to seed the reference with, None for the
+    reference itself}: every held-back-style case of tests/homework that
+    needs no hidden input."""
     found = {"the reference": None, "the untouched starter": None}
-    found.update({name: entry[:3] for name, entry in SEEDED.items()})
-    found.update({name: entry[:3] for name, entry in ARGUMENTS.items()})
-    found.update(ROW_MISTAKES)
+    found.update({name: (entry[0], [entry[1:3]] if entry[2] is not None else entry[1])
+                  for name, entry in SEEDED.items()})
+    found.update({f"correct: {name}": ("vs050_common.py", [(
+        "gain=4.0, damping=0.01, vfi_gain=5.0", parameters)])
+        for name, parameters in CORRECT.items()})
+    found.update({name: entry[:2] for name, entry in MISTAKES.items()})
+    found.update({name: (entry[0], [entry[1:3]]) for name, entry in ARGUMENTS.items()})
     return found
 
 
@@ -455,6 +432,11 @@ def test_the_self_check_agrees_with_the_grader(name, tmp_path, starter_folder):
         assert failed(report) == {NUMBER[key] for key in keys}, reasons(report)
         assert words in " ".join(reasons(report)[NUMBER[keys[0]]].split()), reasons(report)
         assert words in found[NUMBER[keys[0]]][1], text
+    if name in MISTAKES:        # the row's mistake named in the same words in both
+        file, _, words = MISTAKES[name]
+        key = "plane_rows" if file == "vs050_plane_constraints.py" else "sphere_row"
+        assert words in " ".join(reasons(report)[NUMBER[key]].split()), reasons(report)
+        assert words in found[NUMBER[key]][1], text
     if name in SEEDED:
         for key in DISAGREE.get(name, {}):
             if key.endswith(("rows", "row")):
