@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from robots.homework import criteria as checks, figures, grade, loop, manifest, starter
+from robots.homework import selfcheck_build
 from robots.homework import geometry as hw
 from robots.homework import report as reports, runs, sandbox
 from robots.homework.inputs import draw_inputs
@@ -707,9 +708,11 @@ def test_starter_has_the_interface_and_states_the_task(starter_files):
     assert sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*.py")
                   if "dq8_check" not in p.parts) == sorted(
         [file.path for file in manifest.FILES] + ["check.py"])
-    # The self-check's judge is the grader's modules and numbers, no reference.
+    # The self-check's judge: the grader's judge modules and numbers, no
+    # reference (what else it holds: test_selfcheck.py).
     judge = {p.name for p in (folder / "dq8_check").rglob("*.py")}
-    assert judge == set(manifest.GRADER_MODULES) | {"homework_tolerances.py"}
+    assert judge == set(selfcheck_build.JUDGE_MODULES) | {"__init__.py", "runner.py",
+                                                          "homework_tolerances.py"}
     for file in manifest.FILES:
         text = (folder / file.path).read_text()
         assert "SOLUTION" not in text and "# STARTER" not in text, file.path
