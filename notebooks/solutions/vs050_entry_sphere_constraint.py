@@ -192,9 +192,10 @@ def simulate(parameters=DEFAULTS, targets=TARGETS):
 def simulate_hold(parameters=DEFAULTS, duration=2.0):
     """Only the VFI at work: the tip is told to stay where it is at q(0).
 
-    The shaft starts outside the sphere, so the VFI's row has a negative
-    right-hand side and forces the line towards p2 although the task asks
-    for no motion at all.
+    Whatever moves the robot then is the VFI's row: if the shaft starts
+    outside the sphere, the row's right-hand side is negative and forces the
+    line towards p2 although the task asks for no motion at all; if it
+    starts inside, nothing moves.
     """
     robot = VS050RobotDH.kinematics()
     start = translation(robot.fkm(VS050RobotDH.INITIAL_Q))
