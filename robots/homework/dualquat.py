@@ -33,6 +33,18 @@ def quaternion_product(a, b):
                      a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0])
 
 
+def product_matrix(a, left=True):
+    """The 4x4 matrix of the quaternion product by ``a``: ``a b`` (left) or
+    ``b a`` (not left) is that matrix times ``b`` (for a whole Jacobian at once)."""
+    w, x, y, z = a
+    if left:
+        return np.array([[w, -x, -y, -z], [x, w, -z, y], [y, z, w, -x], [z, -y, x, w]])
+    return np.array([[w, -x, -y, -z], [x, w, z, -y], [y, -z, w, x], [z, y, -x, w]])
+
+
+CONJUGATE = np.diag([1.0, -1.0, -1.0, -1.0])
+
+
 def pose_difference(v, expected):
     """Largest difference between a pose (8 coefficients) and a 4x4 matrix."""
     return float(np.abs(pose_matrix(v)[:3] - expected[:3]).max())
@@ -42,9 +54,7 @@ def rotation_rates(x, J):
     """The angular velocity per joint rate (3x6) of a pose given as a unit
     dual quaternion's 8 coefficients ``x`` and its Jacobian ``J`` (8x6):
     omega = 2 vec(r_dot r*), r the rotation (the sign of x does not matter)."""
-    r_conj = np.array([x[0], -x[1], -x[2], -x[3]])
-    return np.column_stack([2 * quaternion_product(J[:4, i], r_conj)[1:]
-                            for i in range(J.shape[1])])
+    return 2.0 * (product_matrix(CONJUGATE @ x[:4], left=False) @ J[:4])[1:]
 
 
 def translation_and_jacobian(x, J):
@@ -52,12 +62,10 @@ def translation_and_jacobian(x, J):
     Jacobian (3x6) from the pose's Jacobian J (8x6): DQ_Kinematics'
     translation_jacobian, in plain numpy (the sign of x does not matter)."""
     primary, dual = x[:4], x[4:]
-    conj = lambda a: np.array([a[0], -a[1], -a[2], -a[3]])  # noqa: E731
-    t = 2.0 * quaternion_product(dual, conj(primary))[1:]
-    Jt = np.column_stack([2.0 * (quaternion_product(J[4:, i], conj(primary))
-                                 + quaternion_product(dual, conj(J[:4, i])))[1:]
-                          for i in range(J.shape[1])])
-    return t, Jt
+    t = 2.0 * quaternion_product(dual, CONJUGATE @ primary)[1:]
+    Jt = 2.0 * (product_matrix(CONJUGATE @ primary, left=False) @ J[4:]
+                + product_matrix(dual) @ CONJUGATE @ J[:4])
+    return t, Jt[1:]
 
 
 def kinematics_problem(x, J, pose, jacobian, axes, tolerance):

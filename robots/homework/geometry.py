@@ -9,7 +9,8 @@ axis). The grader judges a submission with these and nothing it reports
 about itself; none of it is handed to students.
 Lengths in metres, angles in radians.
 """
-from math import pi
+from dataclasses import dataclass
+from math import cos, pi, sin
 
 import numpy as np
 
@@ -66,7 +67,7 @@ def joint_frames_at(q_samples):
 
 def tip_pose(q):
     """4x4 pose of the shaft's tip: the flange, then 0.2 m along its z axis."""
-    return joint_frames(q)[-1] @ dh_transform(0.0, SHAFT_LENGTH, 0.0, 0.0)
+    return tip_state(q).pose
 
 
 def shaft(q_samples):
@@ -77,48 +78,77 @@ def shaft(q_samples):
     return flange, flange + SHAFT_LENGTH * direction, direction
 
 
-def tip_jacobians(q):
-    """(tip, direction, J_t, axes) at ``q``.
+_ALPHAS = [(cos(alpha), sin(alpha)) for _, _, _, alpha in DH_TABLE]
 
-    ``J_t`` (3x6) is the tip's translation Jacobian, column i the joint
-    axis z_{i-1} crossed with the arm from that axis to the tip; ``axes``
-    (3x6) holds the axes themselves (the angular velocity per joint rate).
+
+@dataclass(frozen=True)
+class TipState:
+    """The VS050 at one configuration: what a step of the grader's loop needs."""
+
+    frames: np.ndarray      #: (7, 4, 4): the base, then each joint's frame
+    pose: np.ndarray        #: (4, 4) the shaft's tip
+    tip: np.ndarray         #: (3,) its position
+    direction: np.ndarray   #: (3,) the shaft's direction, the flange's z axis
+    jacobian: np.ndarray    #: (3, 6) the tip's translation Jacobian
+    axes: np.ndarray        #: (3, 6) the joint axes (the angular velocity per joint rate)
+
+
+def tip_state(q):
+    """The :class:`TipState` at one ``q``: the DH products one joint at a time.
+
+    ``jacobian``'s column i is the joint axis z_{i-1} crossed with the arm
+    from that axis to the tip.
     """
-    frames = [np.eye(4)] + joint_frames(q)
-    tip = frames[-1][:3, 3] + SHAFT_LENGTH * frames[-1][:3, 2]
-    axes = np.column_stack([frame[:3, 2] for frame in frames[:-1]])
-    origins = np.column_stack([frame[:3, 3] for frame in frames[:-1]])
-    jacobian = np.cross(axes.T, (tip[:, None] - origins).T).T
-    return tip, frames[-1][:3, 2], jacobian, axes
+    frames = np.empty((7, 4, 4))
+    frames[0] = pose = np.eye(4)
+    for joint, ((offset, d, a, _), (ca, sa), angle) in enumerate(zip(DH_TABLE, _ALPHAS, q)):
+        ct, st = cos(offset + angle), sin(offset + angle)
+        pose = pose @ np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st],
+                                [0.0, sa, ca, d], [0.0, 0.0, 0.0, 1.0]])
+        frames[joint + 1] = pose
+    direction = pose[:3, 2]
+    tip = pose[:3, 3] + SHAFT_LENGTH * direction
+    tip_pose = pose.copy()
+    tip_pose[:3, 3] = tip
+    axes = frames[:-1, :3, 2].T
+    jacobian = np.cross(axes.T, tip - frames[:-1, :3, 3]).T
+    return TipState(frames, tip_pose, tip, direction, jacobian, axes)
 
 
-def plane_rows(q, planes, vfi_gain, at_flange=False):
+def tip_jacobians(q):
+    """(tip, direction, J_t, axes) at ``q`` (see :class:`TipState`)."""
+    state = tip_state(q)
+    return state.tip, state.direction, state.jacobian, state.axes
+
+
+def plane_rows(q, planes, vfi_gain, at_flange=False, state=None):
     """The point-to-plane VFIs of the tip: one row ``-J_d qdot <= eta_d d`` per
     plane ``(normal, offset)``, d = <tip, normal> - offset. Returns (W, w).
     ``at_flange``: the same rows for the flange (the shaft forgotten), a
-    mistake the grader names."""
-    tip, direction, jacobian, axes = tip_jacobians(q)
+    mistake the grader names. ``state``: :func:`tip_state` at q, if known."""
+    state = state or tip_state(q)
+    tip, jacobian = state.tip, state.jacobian
     if at_flange:
-        tip = tip - SHAFT_LENGTH * direction
-        jacobian = jacobian - SHAFT_LENGTH * np.cross(axes.T, direction).T
-    W = np.array([-(np.asarray(n) @ jacobian) for n, _ in planes])
-    w = np.array([vfi_gain * (np.asarray(n) @ tip - offset) for n, offset in planes])
-    return W, w
+        tip = tip - SHAFT_LENGTH * state.direction
+        jacobian = jacobian - SHAFT_LENGTH * np.cross(state.axes.T, state.direction).T
+    normals = np.array([n for n, _ in planes], dtype=float)
+    offsets = np.array([offset for _, offset in planes], dtype=float)
+    return -(normals @ jacobian), vfi_gain * (normals @ tip - offsets)
 
 
-def sphere_row(q, centre, radius, vfi_gain, axis=2):
+def sphere_row(q, centre, radius, vfi_gain, axis=2, state=None):
     """The line-to-point VFI of the shaft's line: ``J_D qdot <= eta_d (r^2 - D)``,
     D the squared distance from ``centre`` to the line. Returns (W, w), 1 row.
     ``axis``: the tip frame's axis the line runs along (2, z: the shaft; 0,
-    x: the lesson's planar shaft, a mistake the grader names)."""
-    frames = [np.eye(4)] + joint_frames(q)
-    tip, _, jacobian, axes = tip_jacobians(q)
-    direction = frames[-1][:3, axis]
-    offset = np.asarray(centre) - tip
+    x: the lesson's planar shaft, a mistake the grader names). ``state``:
+    :func:`tip_state` at q, if known."""
+    state = state or tip_state(q)
+    direction = state.frames[-1][:3, axis]
+    offset = np.asarray(centre) - state.tip
     v = np.cross(offset, direction)                     # |v| is the distance
     # dv/dq_i = -(dt/dq_i) x l + (p - t) x (z_i x l)
-    turning = np.cross(axes.T, direction)               # dl/dq_i, (6, 3)
-    dv = -np.cross(jacobian.T, direction) + np.cross(offset, turning)
+    turning = np.cross(state.axes.T, direction)         # dl/dq_i, (6, 3)
+    dv = -np.cross(state.jacobian.T, direction) + np.cross(offset, turning)
     J_D = 2.0 * dv @ v
     return J_D[None, :], np.array([vfi_gain * (radius ** 2 - v @ v)])
 

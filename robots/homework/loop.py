@@ -47,14 +47,16 @@ def homework_shape(kind, vfi_gain):
             "vfi_gain": vfi_gain}
 
 
-def own_rows(kind, q, shape, **mistake):
+def own_rows(kind, q, shape, state=None, **mistake):
     """The VFI's rows at ``q`` for ``shape`` (call arguments), as
-    :class:`rows.Rows`, with their labels; ``mistake``: see geometry."""
+    :class:`rows.Rows`, with their labels; ``state``: geometry.tip_state at
+    q, if known; ``mistake``: see geometry."""
     if kind == "plane":
-        planes = [(np.asarray(n), offset) for _, n, offset in shape["planes"]]
-        W, w = hw.plane_rows(q, planes, shape["vfi_gain"], **mistake)
+        planes = [(n, offset) for _, n, offset in shape["planes"]]
+        W, w = hw.plane_rows(q, planes, shape["vfi_gain"], state=state, **mistake)
         return rows.Rows(W, w), [f"face {name}" for name, _, _ in shape["planes"]]
-    W, w = hw.sphere_row(q, shape["centre"], shape["radius"], shape["vfi_gain"], **mistake)
+    W, w = hw.sphere_row(q, shape["centre"], shape["radius"], shape["vfi_gain"],
+                         state=state, **mistake)
     return rows.Rows(W, w), ["the entry sphere"]
 
 
@@ -95,20 +97,20 @@ def mistaken_rows(kind, q, shape, homework=None, own_gain=None):
     return [[(words, found.W[i], found.w[i]) for words, found in wrong] for i in range(count)]
 
 
-def compare_rows(kind, found, q, shape, **hypotheses):
+def compare_rows(kind, found, q, shape, state=None, **hypotheses):
     """Why the submission's rows ``found`` at ``q`` are not the VFI's for
     ``shape``, or None."""
-    own, labels = own_rows(kind, q, shape)
+    own, labels = own_rows(kind, q, shape, state)
     return rows.compare(found, own, labels, kind=kind, eta=shape["vfi_gain"],
                         radius=shape.get("radius"), tolerance=tolerances.ROW_TOLERANCE,
                         hypotheses=lambda: mistaken_rows(kind, q, shape, **hypotheses))
 
 
-def kinematics_problem(x, J, q):
+def kinematics_problem(x, J, q, state=None):
     """Why the pose ``x`` and Jacobian ``J`` of the submission's model at ``q``
     are not the VS050's with its shaft, or None."""
-    _, _, jacobian, axes = hw.tip_jacobians(q)
-    return dualquat.kinematics_problem(x, J, hw.tip_pose(q), jacobian, axes,
+    state = state or hw.tip_state(q)
+    return dualquat.kinematics_problem(x, J, state.pose, state.jacobian, state.axes,
                                        tolerances.GEOMETRY_TOLERANCE)
 
 
@@ -133,11 +135,11 @@ def control_signal(tip, Jt, W, w, target, parameters):
     return u
 
 
-def own_step(kind, q, target, parameters, shape):
+def own_step(kind, q, target, parameters, shape, state=None):
     """u at ``q`` from the grader's own kinematics and rows alone."""
-    tip, _, jacobian, _ = hw.tip_jacobians(q)
-    found, _ = own_rows(kind, q, shape)
-    return control_signal(tip, jacobian, found.W, found.w, target, parameters)
+    state = state or hw.tip_state(q)
+    found, _ = own_rows(kind, q, shape, state)
+    return control_signal(state.tip, state.jacobian, found.W, found.w, target, parameters)
 
 
 def own_run(kind, targets, parameters, shape=None):
@@ -157,13 +159,14 @@ def checked_step(kind, answer, q, target, parameters, shape):
     """u at ``q`` once the submission's answer there (pose, Jacobian, rows)
     is checked against the grader's own; Invalid saying what differs."""
     x, J, W, w = step_answer(answer)
-    why = kinematics_problem(x, J, q)
+    state = hw.tip_state(q)      # the grader's kinematics, once for the step
+    why = kinematics_problem(x, J, q, state)
     if why:
         raise Invalid(f"in {MODEL_CALLS}: {why}")
-    why = compare_rows(kind, rows.Rows(W, w), q, shape)
+    why = compare_rows(kind, rows.Rows(W, w), q, shape, state)
     if why:
         raise Invalid(f"in {ROW_CALLS[kind]}: {why}")
-    return own_step(kind, q, target, parameters, shape)
+    return own_step(kind, q, target, parameters, shape, state)
 
 
 def integrate(conversation, kind, runs, parameters):

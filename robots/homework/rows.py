@@ -158,9 +158,10 @@ def compare(found, own, labels, *, kind, eta, radius=None, tolerance, hypotheses
     if (np.abs(found.W).max(axis=1) == 0).any():
         return "a row 0 qdot <= w with w < 0: no velocity satisfies it"
     theirs, ours = found.unit(), own.unit()
-    unmatched = [i for i, row in enumerate(ours) if not len(_matches(theirs, row, tolerance))]
-    explained = {k for k in range(len(theirs))
-                 if np.abs(ours - theirs[k]).max(axis=1).min() <= tolerance}
+    # gaps[i, k]: how far (entry by entry) the VFI's row i is from row k of theirs.
+    gaps = np.abs(ours[:, None, :] - theirs[None, :, :]).max(axis=2)
+    unmatched = [i for i in range(len(ours)) if not gaps[i].min() <= tolerance]
+    explained = {int(k) for k in np.flatnonzero(gaps.min(axis=0) <= tolerance)}
     if not unmatched and len(explained) == len(theirs):
         return None
     extra_hypotheses = hypotheses() if hypotheses is not None and unmatched else None
@@ -197,7 +198,7 @@ def compare(found, own, labels, *, kind, eta, radius=None, tolerance, hypotheses
     missing = [i for i in unmatched if i not in named]
     if missing:                  # the rest is missing
         repeats = [labels[j] for j in range(len(ours)) if j not in unmatched
-                   and len(_matches(theirs, ours[j], tolerance)) > 1]
+                   and (gaps[j] <= tolerance).sum() > 1]
         which = ("every row of the VFI is missing" if len(missing) == len(labels) > 1 else
                  f"the row{'s' if len(missing) > 1 else ''} of "
                  f"{', '.join(labels[i] for i in missing)} "
@@ -208,7 +209,7 @@ def compare(found, own, labels, *, kind, eta, radius=None, tolerance, hypotheses
         problems.append(_bound_words(kind, bounds, eta, radius))
     extra = [k for k in range(len(theirs)) if k not in explained]
     if extra:
-        gap = min(np.abs(ours - theirs[k]).max(axis=1).min() for k in extra)
+        gap = gaps[:, extra].min()
         problems.append(f"your row(s) {', '.join(str(k + 1) for k in extra)} are none of "
                         f"the VFI rows (each row scaled to unit length differs from the "
                         f"nearest by {gap:.2g}, allowed {tolerance:g})")

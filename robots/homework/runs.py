@@ -24,8 +24,10 @@ from .conversation import TAMPERED, Conversation, Invalid, failure_record, numbe
 from .fonts import font_list
 from .inputs import row_shapes
 
-#: The runs of a grading, in the order they are started.
-KINDS = ("model", "plane", "sphere", "plane_figures", "sphere_figures")
+#: The runs of a grading, in the order they are started: a part's run (whose
+#: steps the grader's process checks) beside a figure run (which works in its
+#: own process), so that two at a time keep both cores busy.
+KINDS = ("model", "plane", "plane_figures", "sphere", "sphere_figures")
 #: The part a run belongs to.
 PART_OF_RUN = {"model": None, "plane": "plane", "sphere": "sphere",
                "plane_figures": "plane", "sphere_figures": "sphere"}
