@@ -88,20 +88,7 @@ def pose_problem(model_run, poses, expected, tip_error, count):
         frames = None
     if frames is None or frames.shape != (count, 6, 8) or rubric.finite_problem(frames, ""):
         return reason
-    for joint in range(6):
-        error = max(dualquat.pose_difference(v[joint], frames_q[joint])
-                    for v, frames_q in zip(frames, expected))
-        if not error <= tolerance:
-            return (f"{reason}: joint {joint + 1}'s frame (raw_fkm(q, {joint})) is off by up "
-                    f"to {error:.3g}, the frames before it agree: check row {joint + 1} of "
-                    f"the DH table")
-    flange_error = max(dualquat.pose_difference(v, frames_q[-1])
-                       for v, frames_q in zip(poses, expected))
-    if flange_error <= tolerance:
-        return (f"{reason}: the joints agree but fkm(q) is the flange: the 20 cm shaft "
-                f"(the effector) is missing")
-    return (f"{reason}: the joints agree, so the effector is not 0.2 m along the last "
-            f"joint's z axis")
+    return dualquat.frames_problem(reason, poses, frames, expected, tolerance)
 
 
 # ------------------------------------------------------------ the planes --

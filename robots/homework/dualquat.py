@@ -85,3 +85,26 @@ def kinematics_problem(x, J, pose, jacobian, axes, tolerance):
         return (f"pose_jacobian(q) is off: the rotation it gives turns about other axes "
                 f"than the VS050's joints (off by {error:.3g} rad/rad, allowed {tolerance:g})")
     return None
+
+
+def frames_problem(reason, poses, frames, expected, tolerance):
+    """Why a model's poses are off, from its joint frames: ``reason`` followed
+    by the first joint whose frame disagrees (check that row of the DH
+    table), or that the shaft (the effector) is missing or wrong.
+
+    :param poses: (N, 8) the model's tip poses; ``frames``: (N, 6, 8) its
+        joint frames; ``expected``: (N, 6) lists of the expected 4x4 frames.
+    """
+    for joint in range(frames.shape[1]):
+        error = max(pose_difference(v[joint], frames_q[joint])
+                    for v, frames_q in zip(frames, expected))
+        if not error <= tolerance:
+            return (f"{reason}: joint {joint + 1}'s frame (raw_fkm(q, {joint})) is off by up "
+                    f"to {error:.3g}, the frames before it agree: check row {joint + 1} of "
+                    f"the DH table")
+    flange_error = max(pose_difference(v, frames_q[-1]) for v, frames_q in zip(poses, expected))
+    if flange_error <= tolerance:
+        return (f"{reason}: the joints agree but fkm(q) is the flange: the 20 cm shaft "
+                f"(the effector) is missing")
+    return (f"{reason}: the joints agree, so the effector is not 0.2 m along the last "
+            f"joint's z axis")

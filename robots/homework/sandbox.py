@@ -762,10 +762,11 @@ NOT_SEARCHED = ("/proc", "/sys")
 _places, _places_lock = {}, threading.Lock()
 
 
-def _search(top, folders, files):
-    """Add to ``folders`` and ``files`` what under ``top`` every user may
-    write to and reach (a folder no other user may pass through is not
-    opened: nothing below it is within their reach)."""
+def walk(top, descend=lambda path, info: True):
+    """(path, stat) of everything below ``top``, links not followed, and
+    below each folder for which ``descend(path, stat)`` is true; what cannot
+    be read (gone meanwhile, closed) is passed over. ``os.walk`` stats every
+    entry again and follows no such rule, so it does not serve here."""
     stack = [top]
     while stack:
         try:
@@ -778,14 +779,24 @@ def _search(top, folders, files):
                     info = entry.stat(follow_symlinks=False)
                 except OSError:
                     continue
-                if stat.S_ISDIR(info.st_mode):
-                    if entry.path in NOT_SEARCHED or not info.st_mode & 0o001:
-                        continue
-                    if info.st_mode & 0o002:
-                        folders.append(entry.path)
+                yield entry.path, info
+                if stat.S_ISDIR(info.st_mode) and descend(entry.path, info):
                     stack.append(entry.path)
-                elif stat.S_ISREG(info.st_mode) and info.st_mode & 0o002:
-                    files.append(entry.path)
+
+
+def _search(top, folders, files):
+    """Add to ``folders`` and ``files`` what under ``top`` every user may
+    write to and reach (a folder no other user may pass through is not
+    opened: nothing below it is within their reach)."""
+    def reachable(path, info):
+        return path not in NOT_SEARCHED and info.st_mode & 0o001
+
+    for path, info in walk(top, reachable):
+        if stat.S_ISDIR(info.st_mode):
+            if reachable(path, info) and info.st_mode & 0o002:
+                folders.append(path)
+        elif stat.S_ISREG(info.st_mode) and info.st_mode & 0o002:
+            files.append(path)
 
 
 def writable_places():
@@ -946,24 +957,12 @@ def remove_ipc_of(uid):
 def _tree(path, add, folder_seen=None):
     """``add(stat)`` for everything below ``path`` (links not followed);
     ``folder_seen(path)`` for ``path`` and each folder below it."""
-    stack = [path]
-    while stack:
-        folder = stack.pop()
-        if folder_seen is not None:
-            folder_seen(folder)
-        try:
-            listing = os.scandir(folder)
-        except OSError:
-            continue
-        with listing:
-            for entry in listing:
-                try:
-                    info = entry.stat(follow_symlinks=False)
-                except OSError:
-                    continue
-                add(info)
-                if stat.S_ISDIR(info.st_mode):
-                    stack.append(entry.path)
+    if folder_seen is not None:
+        folder_seen(path)
+    for found, info in walk(path):
+        add(info)
+        if folder_seen is not None and stat.S_ISDIR(info.st_mode):
+            folder_seen(found)
 
 
 def written_by(uid, folders, places=(), open_files=True, folder_seen=None):

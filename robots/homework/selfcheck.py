@@ -351,20 +351,7 @@ def pose_problem(student, robot, values, poses, tip_error):
     if why or frames.shape != (len(poses), 6, 8) or rubric.finite_problem(frames, ""):
         return reason
     expected = [[pose_of(frame) for frame in frames_q] for frames_q in values["frames"]]
-    for joint in range(6):
-        error = max(dualquat.pose_difference(v[joint], frames_q[joint])
-                    for v, frames_q in zip(frames, expected))
-        if not error <= tolerance:
-            return (f"{reason}: joint {joint + 1}'s frame (raw_fkm(q, {joint})) is off by up "
-                    f"to {error:.3g}, the frames before it agree: check row {joint + 1} of "
-                    f"the DH table")
-    flange_error = max(dualquat.pose_difference(v, frames_q[-1])
-                       for v, frames_q in zip(poses, expected))
-    if flange_error <= tolerance:
-        return (f"{reason}: the joints agree but fkm(q) is the flange: the 20 cm shaft "
-                f"(the effector) is missing")
-    return (f"{reason}: the joints agree, so the effector is not 0.2 m along the last "
-            f"joint's z axis")
+    return dualquat.frames_problem(reason, poses, frames, expected, tolerance)
 
 
 def model_along_the_task(student, data):

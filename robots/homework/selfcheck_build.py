@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import criteria, loop, manifest
+from . import criteria, loop
 from . import geometry as hw
 
 HERE = Path(__file__).resolve().parent

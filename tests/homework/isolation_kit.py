@@ -278,20 +278,7 @@ def run_one(machine, kind="lingering", time_limit=60, sandboxed=True, python=Non
 def owned_by(uid, top="/"):
     """Every path under ``top`` (/proc and /sys left out) that ``uid`` owns:
     searched as root, everywhere."""
-    found, stack = [], [top]
-    while stack:
-        try:
-            listing = os.scandir(stack.pop())
-        except OSError:
-            continue
-        with listing:
-            for entry in listing:
-                try:
-                    info = entry.stat(follow_symlinks=False)
-                except OSError:
-                    continue
-                if info.st_uid == uid:
-                    found.append(entry.path)
-                if entry.is_dir(follow_symlinks=False) and entry.path not in ("/proc", "/sys"):
-                    stack.append(entry.path)
-    return found
+    from robots.homework.sandbox import NOT_SEARCHED, walk
+
+    return [path for path, info in walk(top, lambda path, info: path not in NOT_SEARCHED)
+            if info.st_uid == uid]
