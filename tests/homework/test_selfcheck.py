@@ -126,7 +126,7 @@ def definition_lines(path, names):
 #: loop, by name (not the loop's bookkeeping around them).
 GRADER_CODE = {
     "geometry.py": {"DH_TABLE", "dh_transform", "joint_frames_at", "tip_pose", "shaft",
-                    "tip_jacobians", "plane_rows", "sphere_row", "cube_faces"},
+                    "tip_state", "tip_jacobians", "plane_rows", "sphere_row", "cube_faces"},
     "loop.py": {"control_signal", "own_step", "own_run"},
 }
 #: Names whose call is a step of the solution or of the loop.
@@ -183,7 +183,8 @@ def test_the_starter_ships_no_row_formula_and_no_qp_step(starter_folder, tmp_pat
     found = solution_found(old)
     assert set(found) >= {"dq8_check/geometry.py", "dq8_check/loop.py"}, found
     geometry_hits, loop_hits = found["dq8_check/geometry.py"], found["dq8_check/loop.py"]
-    assert "W = np.array([-(np.asarray(n) @ jacobian) for n, _ in planes])" in geometry_hits
+    assert "return -(normals @ jacobian), vfi_gain * (normals @ tip - offsets)" in geometry_hits
+    assert "jacobian = np.cross(axes.T, tip - frames[:-1, :3, 3]).T" in geometry_hits
     assert any(line.startswith("DH_TABLE = ") for line in geometry_hits)
     assert "u = quadprog.solve_qp(H, -f, -W.T, -w)[0]" in loop_hits
     # ... and a solution line pasted into the data file is found there too.
