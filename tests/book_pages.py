@@ -80,6 +80,9 @@ def served(html_root):
 INSTALL_CHROMIUM = "install Debian's chromium: apt-get install chromium"
 LAPTOP = {"width": 1366, "height": 768}
 PHONE = {"width": 390, "height": 844}
+#: The laptop of the load figures (.ci/bench.py) and of the jumps' tests
+#: (tests/browser/test_jumps.py): a taller view than LAPTOP's.
+READING_LAPTOP = {"width": 1280, "height": 900}
 # The reader's colour scheme (prefers-color-scheme), which the theme follows
 # in its default "auto" mode.
 SCHEMES = ["light", "dark"]

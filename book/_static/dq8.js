@@ -130,3 +130,56 @@
     else box.removeAttribute("tabindex");
   }, (box) => { box.tabIndex = 0; });
 })();
+
+// A jump lands where it was aimed. A section the browser has not shown yet
+// counts as its placeholder height (dq8.css); when a jump (the scroll bar, a
+// link, End, a script's scrollBy) lands at the top of such a section, the
+// browser renders it and the one above it, which then takes its real
+// height, often thousands of pixels more. The browser's own scroll anchoring
+// cannot hold the view then: what is in the view has not been laid out, so
+// there is nothing in it to anchor to, and the view ended in the middle of
+// the section above (tests/browser/test_jumps.py). So the top-level section
+// at the top of the view is the anchor here: when it moves while nothing
+// has scrolled (the browser's own anchoring, or the reader, changes the
+// scroll position, and then it is left alone), the view follows it. Seen by
+// a ResizeObserver, after layout and before paint: no layout is read that the
+// frame has not done, and a section moved is put back before it is seen.
+(() => {
+  const PART = ".bd-article > section > section";   // as in dq8.css and DQ8Parts
+  let anchor = null, anchorTop = 0, anchorScroll = 0;
+  // The section under the line where a jump puts its target (the page's
+  // scroll-padding, below the theme's header), if any: above the first
+  // section, the browser's own anchoring has laid-out text to use.
+  function choose() {
+    anchor = null;
+    const line = (parseFloat(getComputedStyle(document.documentElement).scrollPaddingTop) || 0) + 1;
+    for (const section of document.querySelectorAll(PART)) {
+      const box = section.getBoundingClientRect();
+      if (box.top <= line && box.bottom > line) {
+        anchor = section;
+        anchorTop = box.top;
+        anchorScroll = window.scrollY;
+        return;
+      }
+    }
+  }
+  function follow() {
+    if (anchor && anchor.isConnected && window.scrollY === anchorScroll) {
+      const moved = anchor.getBoundingClientRect().top - anchorTop;
+      if (Math.abs(moved) >= 1) window.scrollBy(0, moved);
+    }
+    choose();
+  }
+  const sections = new ResizeObserver(follow);
+  let choosing = false;
+  addEventListener("scroll", () => {
+    if (choosing) return;
+    choosing = true;
+    requestAnimationFrame(() => { choosing = false; choose(); });
+  }, {passive: true});
+  document.addEventListener("DOMContentLoaded", () => {
+    document.querySelectorAll(PART).forEach((section) => sections.observe(section));
+    choose();
+  });
+  window.DQ8Anchor = {get section() { return anchor; }};
+})();

@@ -24,6 +24,13 @@
  */
 const STYLE = `
 .dq8-replay { margin: 0.5em 0 1em; max-width: 720px; }
+/* The player's parts are never the browser's scroll anchor (overflow-anchor):
+   a jump (a link, scrollIntoView) that puts a replay at the top of the view
+   made its description the anchor, and when the replay started, its view went
+   in above that paragraph, which the browser kept in place: the view ended
+   above the screen (tests/browser/test_jumps.py). The anchor is now the
+   replay itself, whose top stays where the jump put it. */
+.dq8-replay > * { overflow-anchor: none; }
 .dq8-replay-view { position: relative; width: 100%; aspect-ratio: 4 / 3;
   border: 1px solid var(--dq8-replay-border, #d0d7de); border-radius: 4px; overflow: hidden; }
 .dq8-replay-view canvas { display: block; width: 100% !important; height: 100% !important;
@@ -150,7 +157,7 @@ class Player {
 
   buildDom() {
     const root = this.root, data = this.data;
-    const description = root.querySelector(".dq8-replay-description");
+    const description = this.description = root.querySelector(".dq8-replay-description");
     this.view = element("div", {class: "dq8-replay-view"});
     root.insertBefore(this.view, root.firstChild);
     this.scene = new Scene(this, this.view);
@@ -192,6 +199,12 @@ class Player {
   resize() {
     this.scene.resize();
     if (this.plot) this.plot.draw();
+    // A link to the replay names its description (robots/replay.py gives it
+    // the id), which now sits under the view: the browser, which keeps a
+    // link's target in view while the page loads, keeps the whole replay in
+    // view instead (tests/browser/test_jumps.py).
+    const top = this.root.getBoundingClientRect().top;
+    this.description.style.scrollMarginTop = `${this.description.getBoundingClientRect().top - top}px`;
     this.requestRender();
   }
 
