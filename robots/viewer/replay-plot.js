@@ -16,6 +16,30 @@ function ticks(low, high, count) {
 }
 const short = (v) => String(Number(v.toPrecision(3)));
 
+// What a sweep's runs do beyond its first mark (a limit, a wall) is often a
+// small fraction of the range the plot shows (the lesson's overshoots: 0.0076
+// rad of 0.42, 0.11 m of 4.4, 2 to 4 pixels): the zoom shows the band around
+// the line where they cross it. The runs cross to one side of the line and
+// stay mostly on the other, so the band is twice the farthest any run goes
+// to its lesser side, on either side of the line; null if no run crosses it.
+function zoomBand(spec, runs) {
+  if (!spec.marks.length) return null;
+  const line = spec.marks[0].value;
+  let above = 0, below = 0;
+  for (const run of runs) {
+    for (const values of run.series) {
+      for (const v of values) {
+        above = Math.max(above, v - line);
+        below = Math.max(below, line - v);
+      }
+    }
+  }
+  const beyond = Math.min(above, below);
+  const [low, high] = spec.range;
+  if (!(beyond > 1e-6 * (high - low))) return null;     // round-off is not a crossing
+  return [line - 2 * beyond, line + 2 * beyond];
+}
+
 // The runs' time series against the simulated time, a cursor at the frame
 // shown, the marks (limits, safe distances) dashed.
 class Plot {
@@ -34,6 +58,13 @@ class Plot {
     };
     spec.series.forEach((name, k) => entry(name, spec.colors[k], false));
     spec.marks.forEach((mark) => entry(`${mark.label} (${short(mark.value)})`, "text", true));
+    this.band = zoomBand(spec, player.runs);
+    if (this.band) {
+      this.zoom = element("button", {type: "button", class: "dq8-replay-zoom", "aria-pressed": "false",
+                                     text: "Zoom to the dashed line"}, this.figure);
+      this.zoom.addEventListener("click", () => this.setZoomed(!this.zoomed));
+    }
+    this.zoomed = false;
     this.box = element("div", {class: "dq8-replay-plot-box"}, this.figure);
     this.canvas = element("canvas", {class: "dq8-replay-plot-canvas", role: "img"}, this.box);
     this.cursor = element("div", {class: "dq8-replay-cursor", "aria-hidden": "true"}, this.box);
@@ -56,8 +87,20 @@ class Plot {
     return a.left + (t - this.t0) / (this.t1 - this.t0) * (a.right - a.left);
   }
 
+  // The y range shown: the plot's own, or, zoomed, the band around the
+  // dashed line where the runs cross it.
+  range() {
+    return this.zoomed ? this.band : this.spec.range;
+  }
+
+  setZoomed(zoomed) {
+    this.zoomed = zoomed;
+    this.zoom.setAttribute("aria-pressed", String(zoomed));
+    this.draw();
+  }
+
   yOf(value) {
-    const a = this.area(), [low, high] = this.spec.range;
+    const a = this.area(), [low, high] = this.range();
     return a.bottom - (value - low) / (high - low) * (a.bottom - a.top);
   }
 
@@ -78,7 +121,8 @@ class Plot {
     g.strokeStyle = p.grid;
     g.textAlign = "right";
     g.textBaseline = "middle";
-    for (const v of ticks(spec.range[0], spec.range[1], 4)) {
+    const [low, high] = this.range();
+    for (const v of ticks(low, high, 4)) {
       const y = Math.round(this.yOf(v)) + 0.5;
       g.beginPath(); g.moveTo(a.left, y); g.lineTo(a.right, y); g.stroke();
       g.fillText(short(v), a.left - 6, y);
@@ -136,7 +180,8 @@ class Plot {
     const marks = spec.marks.map((m) => `${m.label} at ${short(m.value)}`);
     return `Plot of ${spec.label} against the simulated time, ${short(this.t0)} to ` +
            `${short(this.t1)} s${which}: ${series.join("; ")}` +
-           (marks.length ? `. Marked: ${marks.join(", ")}.` : ".");
+           (marks.length ? `. Marked: ${marks.join(", ")}.` : ".") +
+           (this.zoomed ? ` Zoomed in: ${short(this.band[0])} to ${short(this.band[1])} shown.` : "");
   }
 
   setTime(t) {

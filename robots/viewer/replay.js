@@ -63,6 +63,9 @@ const STYLE = `
 .dq8-replay-swatch { display: inline-block; width: 1.6em; margin-right: 0.35em;
   vertical-align: middle; border-top: 3px solid; }
 .dq8-replay-swatch.dq8-replay-mark { border-top-style: dashed; border-top-width: 2px; }
+.dq8-replay-zoom { font: inherit; margin: 0 0 0.3em; padding: 0.1em 0.6em; border: 1px solid currentColor;
+  border-radius: 4px; background: transparent; color: inherit; cursor: pointer; }
+.dq8-replay-zoom[aria-pressed=true] { background: var(--dq8-replay-border, #d0d7de); color: #000; }
 .dq8-replay-plot-box { position: relative; width: 100%; height: ${PLOT_HEIGHT}px;
   border: 1px solid var(--dq8-replay-border, #d0d7de); border-radius: 4px; overflow: hidden; }
 .dq8-replay-plot-box canvas { display: block; width: 100%; height: 100%; }

@@ -1214,3 +1214,92 @@ def test_the_saved_lesson_draws_every_replay_reopened_in_jupyterlab_and_notebook
     finally:
         context.close()
     assert not problems, "\n".join(problems)
+
+
+# --------------------------------------------- what the prose points to --
+
+#: Each feature of a sweep's plot that the lesson's prose asks readers to
+#: look at: (parameter, the run's label, the series, the side of the dashed
+#: line it crosses to, where the prose says so). 114 px of plot showed them
+#: 2 to 4 px tall (issue 36); the zoom must make each at least MIN_FEATURE_PX.
+PROSE_FEATURES = [
+    ("τη_JL", "1.5", "joint furthest out", "above", "s5-22: joints overshoot, by up to 0.0076"),
+    ("τη_JL", "1.9", "joint furthest out", "above", "s5-22: ... and 0.0114 rad"),
+    ("η_d", "150", "top wall", "below", "s8-14: at 150 it is 0.1115 m beyond the top wall"),
+    ("η_d", "190", "top wall", "below", "s8-14: at 190 ... 0.1416 m at worst"),
+]
+#: The smallest on-screen size of a feature the prose points to [CSS px]:
+#: about the height of a line of the plot's tick labels (11 px), and five
+#: times the width of the line that draws it.
+MIN_FEATURE_PX = 10
+
+# In the plot's drawn pixels: how far the series' colour (its legend
+# swatch's) reaches beyond the dashed line on the given side, in CSS pixels.
+# The line's row is where the plot draws it (Plot.yOf): the series, drawn
+# over it, hides it wherever a run rests on the line.
+_FEATURE_PX_JS = """([div, series, side]) => {
+  const plot = div.dq8Player.plot, canvas = plot.canvas;
+  const rgb = (el) => getComputedStyle(el).borderTopColor.match(/\\d+/g).slice(0, 3).map(Number);
+  const swatches = [...div.querySelectorAll('.dq8-replay-legend .dq8-replay-swatch')];
+  const colour = rgb(swatches[plot.spec.series.indexOf(series)]);
+  const g = canvas.getContext('2d'), w = canvas.width, h = canvas.height, ratio = h / plot.box.clientHeight;
+  const pixels = g.getImageData(0, 0, w, h).data;
+  const near = (i) => Math.abs(pixels[i] - colour[0]) + Math.abs(pixels[i + 1] - colour[1])
+                      + Math.abs(pixels[i + 2] - colour[2]) < 40;
+  const a = plot.area(), line = plot.yOf(plot.spec.marks[0].value);
+  const x0 = Math.floor(a.left * ratio), x1 = Math.ceil(a.right * ratio);
+  const y0 = Math.ceil((a.top + 1) * ratio), y1 = Math.floor((a.bottom - 1) * ratio);
+  let reach = null;
+  for (let y = y0; y < y1; y++) {
+    for (let x = x0; x < x1; x++) {
+      if (!near(4 * (y * w + x))) continue;
+      const beyond = side === 'above' ? line - (y + 0.5) / ratio : (y + 0.5) / ratio - line;
+      reach = Math.max(reach ?? -Infinity, beyond);
+    }
+  }
+  return {px: reach, zoomed: plot.zoomed, band: plot.band};
+}"""
+
+
+def _sweep_with(tab, name):
+    for k in range(_replays(tab).count()):
+        parameter = tab.page.evaluate("(d) => d.dq8Player.data.parameter", _replays(tab).nth(k).element_handle())
+        if parameter and parameter["name"] == name:
+            return _replays(tab).nth(k), parameter
+    raise AssertionError(f"no sweep of {name} on the lesson")
+
+
+def _feature_px(tab, div, parameter, label, series, side):
+    run = parameter["labels"].index(label)
+    tab.page.evaluate("([d, run]) => d.dq8Player.setRun(run)", [div.element_handle(), run])
+    tab.page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    return tab.page.evaluate(_FEATURE_PX_JS, [div.element_handle(), series, side])
+
+
+@pytest.mark.parametrize("width", ["laptop", "phone"])
+def test_what_the_prose_points_to_in_a_plot_is_visible_once_zoomed(tabs, width):
+    """The reader presses the plot's zoom (by the keyboard here: Tab to it,
+    Space); each feature the prose names is then at least MIN_FEATURE_PX
+    beyond the dashed line, measured in the plot's drawn pixels."""
+    from book_pages import PHONE
+
+    tab = tabs(LESSON, PHONE) if width == "phone" else tabs(LESSON)
+    measured = {}
+    for name in dict.fromkeys(f[0] for f in PROSE_FEATURES):
+        div, parameter = _sweep_with(tab, name)
+        reach(div.locator(".dq8-replay-zoom"))
+        zoom = div.locator(".dq8-replay-zoom")
+        assert zoom.get_attribute("aria-pressed") == "false", f"{name}: the plot starts zoomed"
+        zoom.focus()
+        tab.page.keyboard.press("Space")
+        assert zoom.get_attribute("aria-pressed") == "true", f"{name}: Space on the zoom did not zoom"
+        for feature in (f for f in PROSE_FEATURES if f[0] == name):
+            measured[feature] = _feature_px(tab, div, parameter, *feature[1:4])
+        zoom.click()       # and back: the whole range again
+        assert zoom.get_attribute("aria-pressed") == "false", f"{name}: a click did not zoom out"
+        assert not tab.page.evaluate("(d) => d.dq8Player.plot.zoomed", div.element_handle())
+        tab.page.evaluate("(d) => d.dq8Player.setRun(d.dq8Player.data.parameter.initial)", div.element_handle())
+    small = {f"{f[0]} = {f[1]} ({f[4]})": m for f, m in measured.items()
+             if m["px"] is None or m["px"] < MIN_FEATURE_PX}
+    assert not small, (f"at {width} width, zoomed, these features the prose points to are drawn "
+                       f"under {MIN_FEATURE_PX} px beyond the dashed line: {small}")
