@@ -464,7 +464,7 @@ def load_figures(html_root):
     """The load budgets: first replay interactive, longest task, long tasks."""
     from playwright.sync_api import sync_playwright
     sys.path.insert(0, str(ROOT / "tests"))
-    from book_pages import CHROMIUM, CHROMIUM_ARGS, served, toc_pages
+    from book_pages import CHROMIUM, CHROMIUM_ARGS, READING_LAPTOP, served, toc_pages
 
     heading("loading: first replay interactive (budget 3 s), main-thread long tasks "
             "(budget: none over 200 ms), beside a plain page")
@@ -474,7 +474,7 @@ def load_figures(html_root):
         base = site + "/"
         browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
         for name in [PLAIN_PAGE, *pages]:
-            context = browser.new_context(viewport={"width": 1280, "height": 900})
+            context = browser.new_context(viewport=READING_LAPTOP)
             context.add_init_script(_LOAD_INIT)
             page = context.new_page()
             page.route(re.compile(r"^(?!" + re.escape(base) + ")"), lambda route: route.abort())

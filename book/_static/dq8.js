@@ -147,15 +147,18 @@
 (() => {
   const PART = ".bd-article > section > section";   // as in dq8.css and DQ8Parts
   let anchor = null, anchorTop = 0, anchorScroll = 0;
-  // The section under the line where a jump puts its target (the page's
-  // scroll-padding, below the theme's header), if any: above the first
-  // section, the browser's own anchoring has laid-out text to use.
+  // The section that starts at or above the view's top edge and goes on
+  // past the line where a jump puts its target (the page's scroll-padding,
+  // below the theme's header), if any: what is above it is then out of view,
+  // and whatever moves it, the reader did not see. (With anything above it
+  // in view, as the page's opening above the first section, the browser's
+  // own anchoring has laid-out text to use.)
   function choose() {
     anchor = null;
     const line = (parseFloat(getComputedStyle(document.documentElement).scrollPaddingTop) || 0) + 1;
     for (const section of document.querySelectorAll(PART)) {
       const box = section.getBoundingClientRect();
-      if (box.top <= line && box.bottom > line) {
+      if (box.top <= 1 && box.bottom > line) {
         anchor = section;
         anchorTop = box.top;
         anchorScroll = window.scrollY;
@@ -163,8 +166,31 @@
       }
     }
   }
+  // Not while a scroll goes on (the keyboard's and the wheel's are animated,
+  // a drag of the scroll bar lasts): the reader is moving, and a correction
+  // would stop the animation or pull the page from under the pointer.
+  let scrolling = false;
+  // Home and End go to the page's start and end, and the view stays there
+  // while the sections it passes and lands in, rendered as it goes, take
+  // their real heights: the browser's own scroll, animated, ended 53 to 105
+  // px short of the top and thousands of px above the end. Until the reader
+  // moves again.
+  let edge = null;
+  const toEdge = () => {
+    const to = edge === "end" ? document.scrollingElement.scrollHeight - window.innerHeight : 0;
+    if (Math.abs(window.scrollY - to) > 1) window.scrollTo(0, to);
+  };
+  addEventListener("keydown", (event) => {
+    const plain = !event.defaultPrevented && !event.altKey && !event.metaKey && !event.shiftKey
+      && !event.target.closest?.("input, textarea, select, [contenteditable]");
+    edge = plain && event.key === "End" ? "end" : plain && event.key === "Home" ? "start" : null;
+  });
+  for (const type of ["wheel", "pointerdown", "touchstart"]) {
+    addEventListener(type, () => { edge = null; }, {passive: true, capture: true});
+  }
   function follow() {
-    if (anchor && anchor.isConnected && window.scrollY === anchorScroll) {
+    if (edge && !scrolling) toEdge();
+    else if (!scrolling && anchor && anchor.isConnected && window.scrollY === anchorScroll) {
       const moved = anchor.getBoundingClientRect().top - anchorTop;
       if (Math.abs(moved) >= 1) window.scrollBy(0, moved);
     }
@@ -173,10 +199,16 @@
   const sections = new ResizeObserver(follow);
   let choosing = false;
   addEventListener("scroll", () => {
+    scrolling = true;
     if (choosing) return;
     choosing = true;
     requestAnimationFrame(() => { choosing = false; choose(); });
   }, {passive: true});
+  addEventListener("scrollend", () => {
+    scrolling = false;
+    if (edge) toEdge();
+    choose();
+  });
   document.addEventListener("DOMContentLoaded", () => {
     document.querySelectorAll(PART).forEach((section) => sections.observe(section));
     choose();

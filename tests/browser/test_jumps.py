@@ -210,8 +210,11 @@ def test_a_url_with_a_fragment_lands_on_its_element_and_starts_its_replay(browse
     targets = [t for t in probe.targets if t["id"]]
     probe.close()
     assert any(t["kind"] == "replay" for t in targets), f"{file}: no replay with an id to link to"
+    # Every replay; at the laptop's width the sampled exercises and
+    # solutions too (the phone's page is the same page, longer).
+    kinds = ("replay", "exercise", "solution") if width == "laptop" else ("replay",)
     for target in targets:
-        if target["kind"] not in ("replay", "exercise", "solution"):
+        if target["kind"] not in kinds:
             continue
         reader = Reader(browser, site, file, viewport, fragment=target["id"])
         try:
@@ -283,7 +286,7 @@ def test_a_click_in_the_contents_lands_on_its_section(browser, site, file, width
     reader = Reader(browser, site, file, WIDTHS[width])
     try:
         page = reader.page
-        contents = page.locator(".bd-sidebar-secondary nav.bd-toc-nav > ul > li > a[href^='#']")
+        contents = page.locator("#pst-page-toc-nav > ul > li > a[href^='#']")
         hrefs = contents.evaluate_all("(links) => links.map(a => a.getAttribute('href'))")
         assert len(hrefs) >= 3, f"{file}: the Contents have {hrefs}"
         reader.settle()
@@ -294,8 +297,9 @@ def test_a_click_in_the_contents_lands_on_its_section(browser, site, file, width
                 page.locator("button.secondary-toggle").click()
             link = page.locator(f".bd-sidebar-secondary a[href='{href}']")
             link.click()
-            if width == "phone":     # the sidebar closes as the reader taps outside it
-                page.keyboard.press("Escape")
+            if width == "phone":     # the reader taps beside the Contents, which close
+                page.mouse.click(10, WIDTHS[width]["height"] / 2)
+                page.wait_for_function("() => !document.querySelector('dialog.bd-sidebar-secondary[open]')")
             section = page.evaluate(f"(id) => DQ8Jumps.sections().indexOf("
                                     f"document.getElementById(id).closest({SECTIONS!r}))", name)
             _landed(reader, f"a click on Contents {href}", {"name": name, "kind": "section",
@@ -359,15 +363,15 @@ def test_page_down_and_space_through_the_page_start_every_replay(browser, site, 
         reader.close()
 
 
-@pytest.mark.parametrize("width", WIDTHS)
-def test_the_wheel_through_the_lesson_starts_every_replay(browser, site, width):
-    reader = Reader(browser, site, LESSON, WIDTHS[width])
+@pytest.mark.parametrize(("file", "width"), [(LESSON, "laptop"), (HOMEWORK, "phone")])
+def test_the_wheel_through_the_page_starts_every_replay(browser, site, file, width):
+    reader = Reader(browser, site, file, WIDTHS[width])
     try:
         replays = sum(t["kind"] == "replay" for t in reader.targets)
         page = reader.page
         page.mouse.move(WIDTHS[width]["width"] / 3, WIDTHS[width]["height"] / 2)
         seen = _through_the_page(reader, lambda page: page.mouse.wheel(0, 600), "the wheel")
-        assert seen == set(range(1, replays + 1)), f"the wheel pass saw replays {sorted(seen)} of {replays}"
+        assert seen == set(range(1, replays + 1)), f"{file}: the wheel saw replays {sorted(seen)} of {replays}"
     finally:
         reader.close()
 

@@ -16,7 +16,9 @@ redraws at once, in its input event (how long that takes is `make bench`'s,
 against its 50 ms budget); the slider is reachable with Tab and labelled, and the
 text description names the parameter and its values. Every plot's cursor
 follows Play, and Play never shows a frame before the one it started from.
-The lesson has its three sweeps. The JupyterLab test plays a replay and
+The lesson has its three sweeps, and each overshoot its prose points to in a
+plot is drawn at least 10 px beyond the dashed line once the reader zooms to
+it (PROSE_FEATURES). The JupyterLab test plays a replay and
 switches a sweep there, from the keyboard, offline, after its kernel is shut
 down. A browser without DecompressionStream says so.
 
