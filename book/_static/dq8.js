@@ -139,29 +139,30 @@
 // cannot hold the view then: what is in the view has not been laid out, so
 // there is nothing in it to anchor to, and the view ended in the middle of
 // the section above (tests/browser/test_jumps.py). So the top-level section
-// at the top of the view is the anchor here: when it moves while nothing
-// has scrolled (the browser's own anchoring, or the reader, changes the
-// scroll position, and then it is left alone), the view follows it. Seen by
+// at the top of the view is the anchor here: when it has moved, and no
+// scroll goes on (the reader's), the view follows it, by what the browser's
+// own anchoring left (that anchor may be under the theme's header, in the
+// section above, which moves with it). Seen by
 // a ResizeObserver, after layout and before paint: no layout is read that the
 // frame has not done, and a section moved is put back before it is seen.
 (() => {
   const PART = ".bd-article > section > section";   // as in dq8.css and DQ8Parts
   let anchor = null, anchorTop = 0, anchorScroll = 0;
-  // The section that starts at or above the view's top edge and goes on
-  // past the line where a jump puts its target (the page's scroll-padding,
-  // below the theme's header), if any: what is above it is then out of view,
-  // and whatever moves it, the reader did not see. (With anything above it
-  // in view, as the page's opening above the first section, the browser's
-  // own anchoring has laid-out text to use.)
+  // The section under the line where a jump puts its target (the page's
+  // scroll-padding, just below the theme's header), if any: what is above
+  // that line is out of view or under the header. (The browser's own anchor
+  // may be under the header: after a link to a section, the end of the
+  // section above, which then took its real height, 136 px less, and
+  // carried the target out of the view.)
   function choose() {
     anchor = null;
+    anchorScroll = window.scrollY;
     const line = (parseFloat(getComputedStyle(document.documentElement).scrollPaddingTop) || 0) + 1;
     for (const section of document.querySelectorAll(PART)) {
       const box = section.getBoundingClientRect();
-      if (box.top <= 1 && box.bottom > line) {
+      if (box.top <= line && box.bottom > line) {
         anchor = section;
         anchorTop = box.top;
-        anchorScroll = window.scrollY;
         return;
       }
     }
@@ -178,7 +179,7 @@
   let edge = null;
   const toEdge = () => {
     const to = edge === "end" ? document.scrollingElement.scrollHeight - window.innerHeight : 0;
-    if (Math.abs(window.scrollY - to) > 1) window.scrollTo(0, to);
+    if (Math.abs(window.scrollY - to) >= 0.5) window.scrollTo(0, to);
   };
   addEventListener("keydown", (event) => {
     const plain = !event.defaultPrevented && !event.altKey && !event.metaKey && !event.shiftKey
@@ -190,7 +191,7 @@
   }
   function follow() {
     if (edge && !scrolling) toEdge();
-    else if (!scrolling && anchor && anchor.isConnected && window.scrollY === anchorScroll) {
+    else if (!scrolling && anchor && anchor.isConnected) {
       const moved = anchor.getBoundingClientRect().top - anchorTop;
       if (Math.abs(moved) >= 1) window.scrollBy(0, moved);
     }
@@ -198,13 +199,18 @@
   }
   const sections = new ResizeObserver(follow);
   let choosing = false;
+  // A scroll event that left the view where it was (the browser's own
+  // anchoring netting to nothing, a link to where the view already is) keeps
+  // the anchor as it was: a section that moved meanwhile is still followed.
   addEventListener("scroll", () => {
+    if (window.scrollY === anchorScroll) return;
     scrolling = true;
     if (choosing) return;
     choosing = true;
     requestAnimationFrame(() => { choosing = false; choose(); });
   }, {passive: true});
   addEventListener("scrollend", () => {
+    if (!scrolling && window.scrollY === anchorScroll) return;
     scrolling = false;
     if (edge) toEdge();
     choose();
