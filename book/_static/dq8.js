@@ -139,10 +139,10 @@
 // cannot hold the view then: what is in the view has not been laid out, so
 // there is nothing in it to anchor to, and the view ended in the middle of
 // the section above (tests/browser/test_jumps.py). So the top-level section
-// at the top of the view is the anchor here: when it has moved, and no
-// scroll goes on (the reader's), the view follows it, by what the browser's
-// own anchoring left (that anchor may be under the theme's header, in the
-// section above, which moves with it). Seen by
+// at the top of the view is the anchor here: when it has moved while the
+// view has not (neither the reader nor the browser's own anchoring scrolled
+// it: that anchoring keeps what is in the view when something changes inside
+// the section, and then it is left alone), the view follows it. Seen by
 // a ResizeObserver, after layout and before paint: no layout is read that the
 // frame has not done, and a section moved is put back before it is seen.
 (() => {
@@ -191,7 +191,7 @@
   }
   function follow() {
     if (edge && !scrolling) toEdge();
-    else if (!scrolling && anchor && anchor.isConnected) {
+    else if (!scrolling && anchor && anchor.isConnected && window.scrollY === anchorScroll) {
       const moved = anchor.getBoundingClientRect().top - anchorTop;
       if (Math.abs(moved) >= 1) window.scrollBy(0, moved);
     }
