@@ -215,9 +215,10 @@
     if (edge) toEdge();
     choose();
   });
+  // Each section's first report, after the page's first layout, chooses the
+  // anchor: nothing is laid out for it.
   document.addEventListener("DOMContentLoaded", () => {
     document.querySelectorAll(PART).forEach((section) => sections.observe(section));
-    choose();
   });
   window.DQ8Anchor = {get section() { return anchor; }};
 })();

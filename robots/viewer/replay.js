@@ -144,7 +144,7 @@ class Player {
     this.applyTheme();
     this.resize();
     this.showRun(this.run);
-    new ResizeObserver(() => this.resize()).observe(this.view);
+    new ResizeObserver(() => { this.keepDescriptionMargin(); this.resize(); }).observe(this.view);
     const watch = new MutationObserver(() => this.applyTheme());
     watch.observe(document.documentElement, {attributes: true, attributeFilter: ["data-theme"]});
     if (document.body) watch.observe(document.body, {attributes: true, attributeFilter: ["data-jp-theme-light"]});
@@ -202,13 +202,18 @@ class Player {
   resize() {
     this.scene.resize();
     if (this.plot) this.plot.draw();
-    // A link to the replay names its description (robots/replay.py gives it
-    // the id), which now sits under the view: the browser, which keeps a
-    // link's target in view while the page loads, keeps the whole replay in
-    // view instead (tests/browser/test_jumps.py).
-    const top = this.root.getBoundingClientRect().top;
-    this.description.style.scrollMarginTop = `${this.description.getBoundingClientRect().top - top}px`;
     this.requestRender();
+  }
+
+  // A link to the replay names its description (robots/replay.py gives it
+  // the id), which now sits under the view: its scroll margin is the player
+  // above it, so that the browser, which keeps a link's target in view while
+  // the page loads, keeps the whole replay in view (tests/browser/
+  // test_jumps.py). Read as the view's size is reported, after layout and
+  // before anything is drawn: no layout is forced.
+  keepDescriptionMargin() {
+    const above = this.description.getBoundingClientRect().top - this.root.getBoundingClientRect().top;
+    this.description.style.scrollMarginTop = `${above}px`;
   }
 
   resetView() {
