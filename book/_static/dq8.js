@@ -130,3 +130,95 @@
     else box.removeAttribute("tabindex");
   }, (box) => { box.tabIndex = 0; });
 })();
+
+// A jump lands where it was aimed. A section the browser has not shown yet
+// counts as its placeholder height (dq8.css); when a jump (the scroll bar, a
+// link, End, a script's scrollBy) lands at the top of such a section, the
+// browser renders it and the one above it, which then takes its real
+// height, often thousands of pixels more. The browser's own scroll anchoring
+// cannot hold the view then: what is in the view has not been laid out, so
+// there is nothing in it to anchor to, and the view ended in the middle of
+// the section above (tests/browser/test_jumps.py). So the top-level section
+// at the top of the view is the anchor here: when it has moved while the
+// view has not (neither the reader nor the browser's own anchoring scrolled
+// it: that anchoring keeps what is in the view when something changes inside
+// the section, and then it is left alone), the view follows it. Seen by
+// a ResizeObserver, after layout and before paint: no layout is read that the
+// frame has not done, and a section moved is put back before it is seen.
+(() => {
+  const PART = ".bd-article > section > section";   // as in dq8.css and DQ8Parts
+  let anchor = null, anchorTop = 0, anchorScroll = 0;
+  // The section under the line where a jump puts its target (the page's
+  // scroll-padding, just below the theme's header), if any: what is above
+  // that line is out of view or under the header. (The browser's own anchor
+  // may be under the header: after a link to a section, the end of the
+  // section above, which then took its real height, 136 px less, and
+  // carried the target out of the view.)
+  function choose() {
+    anchor = null;
+    anchorScroll = window.scrollY;
+    const line = (parseFloat(getComputedStyle(document.documentElement).scrollPaddingTop) || 0) + 1;
+    for (const section of document.querySelectorAll(PART)) {
+      const box = section.getBoundingClientRect();
+      if (box.top <= line && box.bottom > line) {
+        anchor = section;
+        anchorTop = box.top;
+        return;
+      }
+    }
+  }
+  // Not while a scroll goes on (the keyboard's and the wheel's are animated,
+  // a drag of the scroll bar lasts): the reader is moving, and a correction
+  // would stop the animation or pull the page from under the pointer.
+  let scrolling = false;
+  // Home and End go to the page's start and end, and the view stays there
+  // while the sections it passes and lands in, rendered as it goes, take
+  // their real heights: the browser's own scroll, animated, ended 53 to 105
+  // px short of the top and thousands of px above the end. Until the reader
+  // moves again.
+  let edge = null;
+  const toEdge = () => {
+    const to = edge === "end" ? document.scrollingElement.scrollHeight - window.innerHeight : 0;
+    if (Math.abs(window.scrollY - to) >= 0.5) window.scrollTo(0, to);
+  };
+  addEventListener("keydown", (event) => {
+    const plain = !event.defaultPrevented && !event.altKey && !event.metaKey && !event.shiftKey
+      && !event.target.closest?.("input, textarea, select, [contenteditable]");
+    edge = plain && event.key === "End" ? "end" : plain && event.key === "Home" ? "start" : null;
+  });
+  for (const type of ["wheel", "pointerdown", "touchstart"]) {
+    addEventListener(type, () => { edge = null; }, {passive: true, capture: true});
+  }
+  function follow() {
+    if (edge && !scrolling) toEdge();
+    else if (!scrolling && anchor && anchor.isConnected && window.scrollY === anchorScroll) {
+      const moved = anchor.getBoundingClientRect().top - anchorTop;
+      if (Math.abs(moved) >= 1) window.scrollBy(0, moved);
+    }
+    choose();
+  }
+  const sections = new ResizeObserver(follow);
+  let choosing = false;
+  // A scroll event that left the view where it was (the browser's own
+  // anchoring netting to nothing, a link to where the view already is) keeps
+  // the anchor as it was: a section that moved meanwhile is still followed.
+  addEventListener("scroll", () => {
+    if (window.scrollY === anchorScroll) return;
+    scrolling = true;
+    if (choosing) return;
+    choosing = true;
+    requestAnimationFrame(() => { choosing = false; choose(); });
+  }, {passive: true});
+  addEventListener("scrollend", () => {
+    if (!scrolling && window.scrollY === anchorScroll) return;
+    scrolling = false;
+    if (edge) toEdge();
+    choose();
+  });
+  // Each section's first report, after the page's first layout, chooses the
+  // anchor: nothing is laid out for it.
+  document.addEventListener("DOMContentLoaded", () => {
+    document.querySelectorAll(PART).forEach((section) => sections.observe(section));
+  });
+  window.DQ8Anchor = {get section() { return anchor; }};
+})();

@@ -24,6 +24,13 @@
  */
 const STYLE = `
 .dq8-replay { margin: 0.5em 0 1em; max-width: 720px; }
+/* The player's parts are never the browser's scroll anchor (overflow-anchor):
+   a jump (a link, scrollIntoView) that puts a replay at the top of the view
+   made its description the anchor, and when the replay started, its view went
+   in above that paragraph, which the browser kept in place: the view ended
+   above the screen (tests/browser/test_jumps.py). The anchor is now the
+   replay itself, whose top stays where the jump put it. */
+.dq8-replay > * { overflow-anchor: none; }
 .dq8-replay-view { position: relative; width: 100%; aspect-ratio: 4 / 3;
   border: 1px solid var(--dq8-replay-border, #d0d7de); border-radius: 4px; overflow: hidden; }
 .dq8-replay-view canvas { display: block; width: 100% !important; height: 100% !important;
@@ -56,6 +63,9 @@ const STYLE = `
 .dq8-replay-swatch { display: inline-block; width: 1.6em; margin-right: 0.35em;
   vertical-align: middle; border-top: 3px solid; }
 .dq8-replay-swatch.dq8-replay-mark { border-top-style: dashed; border-top-width: 2px; }
+.dq8-replay-zoom { font: inherit; margin: 0 0 0.3em; padding: 0.1em 0.6em; border: 1px solid currentColor;
+  border-radius: 4px; background: transparent; color: inherit; cursor: pointer; }
+.dq8-replay-zoom[aria-pressed=true] { background: var(--dq8-replay-border, #d0d7de); color: #000; }
 .dq8-replay-plot-box { position: relative; width: 100%; height: ${PLOT_HEIGHT}px;
   border: 1px solid var(--dq8-replay-border, #d0d7de); border-radius: 4px; overflow: hidden; }
 .dq8-replay-plot-box canvas { display: block; width: 100%; height: 100%; }
@@ -134,7 +144,7 @@ class Player {
     this.applyTheme();
     this.resize();
     this.showRun(this.run);
-    new ResizeObserver(() => this.resize()).observe(this.view);
+    new ResizeObserver(() => { this.keepDescriptionMargin(); this.resize(); }).observe(this.view);
     const watch = new MutationObserver(() => this.applyTheme());
     watch.observe(document.documentElement, {attributes: true, attributeFilter: ["data-theme"]});
     if (document.body) watch.observe(document.body, {attributes: true, attributeFilter: ["data-jp-theme-light"]});
@@ -150,7 +160,7 @@ class Player {
 
   buildDom() {
     const root = this.root, data = this.data;
-    const description = root.querySelector(".dq8-replay-description");
+    const description = this.description = root.querySelector(".dq8-replay-description");
     this.view = element("div", {class: "dq8-replay-view"});
     root.insertBefore(this.view, root.firstChild);
     this.scene = new Scene(this, this.view);
@@ -193,6 +203,17 @@ class Player {
     this.scene.resize();
     if (this.plot) this.plot.draw();
     this.requestRender();
+  }
+
+  // A link to the replay names its description (robots/replay.py gives it
+  // the id), which now sits under the view: its scroll margin is the player
+  // above it, so that the browser, which keeps a link's target in view while
+  // the page loads, keeps the whole replay in view (tests/browser/
+  // test_jumps.py). Read as the view's size is reported, after layout and
+  // before anything is drawn: no layout is forced.
+  keepDescriptionMargin() {
+    const above = this.description.getBoundingClientRect().top - this.root.getBoundingClientRect().top;
+    this.description.style.scrollMarginTop = `${above}px`;
   }
 
   resetView() {
