@@ -260,7 +260,12 @@ class Tab:
         self.page.evaluate("() => new Promise(resolve => requestAnimationFrame("
                            "() => requestAnimationFrame(resolve)))")
         # ... and measured, as dq8.js does once a section is rendered (its
-        # keyboard stops, its tables); a guard: HANG_MS.
+        # keyboard stops, its tables); a guard: HANG_MS. The style is this
+        # test's, so the page is told, as a resize tells it: a section
+        # rendered before keeps its remembered size (dq8.css, `auto`), and
+        # forced visible nothing the page watches changes (neither its size
+        # nor, the style no longer `auto`, its content-visibility state).
+        self.page.evaluate("() => window.DQ8Parts?.checkAll()")
         self.page.wait_for_function(PARTS_MEASURED)
         try:
             yield

@@ -48,8 +48,10 @@
     && !(unit.firstElementChild?.checkVisibility({contentVisibilityAuto: true}) ?? true);
 
   // A skipped section is checked again when the browser starts to render
-  // it: as it comes near the view (the browser's event), or when something
-  // renders every section (a print, a full-page picture: its size changes).
+  // it: as it comes near the view (the browser's event), or when it takes
+  // a size other than its placeholder's. (A section rendered once keeps its
+  // size as its placeholder: what forces every section visible tells the
+  // page with checkAll, as tests/book_pages.py does.)
   const shown = (unit) => {
     if (!parts.waiting.delete(unit)) return;
     parts.pending.add(unit);

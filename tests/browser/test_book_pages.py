@@ -843,6 +843,28 @@ _TABLE_WORDS_JS = r"""
 """
 
 
+def test_every_section_rendered_holds_after_the_page_checked_again(browser, site):
+    """What reads the whole page (every_section_rendered) can do so again
+    after the page re-checked its sections (a font loaded, a resize) while
+    those rendered before were skipped: once it waited out its guard
+    (a CI run), as nothing the page watches changes when they are shown again."""
+    tab = Tab(browser, site, "book/intro", PHONE)
+    try:
+        with tab.every_section_rendered():
+            pass
+        tab.page.evaluate("() => new Promise(resolve => requestAnimationFrame("
+                          "() => requestAnimationFrame(resolve)))")
+        tab.page.evaluate("() => DQ8Parts.checkAll()")          # as loadingdone does
+        tab.page.wait_for_function("() => !DQ8Parts.running && DQ8Parts.pending.size === 0")
+        assert tab.page.evaluate("() => DQ8Parts.waiting.size") > 0, (
+            "no section of the page waits to be shown: the case is not set up")
+        tab.page.set_default_timeout(15_000)
+        with tab.every_section_rendered():
+            assert tab.page.evaluate("() => DQ8Parts.waiting.size") == 0
+    finally:
+        tab.close()
+
+
 @pytest.mark.parametrize("file", PAGES)
 def test_phone_tables_wrap_between_words_and_fit(tabs, file):
     tab = tabs(file, PHONE)
