@@ -588,7 +588,7 @@ def test_rows_are_compared_up_to_order_and_positive_scaling():
                           for W, w in own], False, "your row(s) 7 are none of the VFI rows"),
         "NaN": ([(W, np.r_[w[:5], np.nan]) for W, w in own], False,
                 "holds NaN or infinite values"),
-        "inf": ([(W * np.r_[np.inf, 1, 1, 1, 1, 1][:, None], w) for W, w in own], False,
+        "inf": ([(np.vstack([np.full(6, np.inf), W[1:]]), w) for W, w in own], False,
                 "holds NaN or infinite values"),
         "empty": ([(np.zeros((0, 6)), np.zeros(0)) for _ in own], False,
                   "no constraint rows at all"),
