@@ -191,8 +191,52 @@
   for (const type of ["wheel", "pointerdown", "touchstart"]) {
     addEventListener(type, () => { edge = null; }, {passive: true, capture: true});
   }
+  // A link's jump (the Contents, a cross-reference, a fragment, Back) holds
+  // its target where the jump put it, at the line, while the sections it
+  // passed take their real heights, until the reader moves. The section
+  // anchor alone lost it on a busy machine: the browser's own anchoring then
+  // moved the view in the same frames as the sections, and the target ended
+  // under the header (tests/browser/test_jumps.py, beside a CPU hog). A tap
+  // in a dialog (the phone's Contents, closed by a tap beside them) is not
+  // a move. Jumps are instant here (the theme sets no smooth scrolling).
+  let held = null;
+  const targetOf = (hash) => {
+    try { return hash.length > 1 ? document.getElementById(decodeURIComponent(hash.slice(1))) : null; }
+    catch { return null; }
+  };
+  addEventListener("hashchange", () => { held = targetOf(location.hash); });
+  document.addEventListener("click", (event) => {
+    const link = event.target.closest?.("a[href^='#']");
+    if (link && event.button === 0 && !(event.ctrlKey || event.metaKey || event.shiftKey || event.altKey)) {
+      held = targetOf(link.getAttribute("href"));
+    }
+  }, true);
+  const moves = (event) => { if (!event.target.closest?.("dialog")) held = null; };
+  addEventListener("pointerdown", moves, {passive: true, capture: true});
+  addEventListener("touchstart", moves, {passive: true, capture: true});
+  for (const type of ["wheel", "touchmove", "keydown"]) {
+    addEventListener(type, () => { held = null; }, {passive: true, capture: true});
+  }
+  const heldLine = () => (parseFloat(getComputedStyle(document.documentElement).scrollPaddingTop) || 0)
+    + (parseFloat(getComputedStyle(held).scrollMarginTop) || 0);
+  // A scroll that takes the target out of the view is a script's, not the
+  // browser's anchoring (which keeps what is in the view): the hold ends.
+  const scrolledAway = () => {
+    if (held && held.isConnected
+        && Math.abs(held.getBoundingClientRect().top - heldLine()) > window.innerHeight) held = null;
+  };
+  // Whether a target is held; if so, put back at the line (as far as the
+  // page can scroll). A target without a box (hidden) is not held.
+  function keepHeld() {
+    if (!held || !held.isConnected || !held.getClientRects().length) return false;
+    const room = document.scrollingElement.scrollHeight - window.innerHeight - window.scrollY;
+    const by = Math.max(-window.scrollY, Math.min(room, held.getBoundingClientRect().top - heldLine()));
+    if (Math.abs(by) >= 1) window.scrollBy(0, by);
+    return true;
+  }
   function follow() {
     if (edge && !scrolling) toEdge();
+    else if (keepHeld()) { /* held where the link's jump put it */ }
     else if (!scrolling && anchor && anchor.isConnected && window.scrollY === anchorScroll) {
       const moved = anchor.getBoundingClientRect().top - anchorTop;
       if (Math.abs(moved) >= 1) window.scrollBy(0, moved);
@@ -207,6 +251,7 @@
   addEventListener("scroll", () => {
     if (window.scrollY === anchorScroll) return;
     scrolling = true;
+    scrolledAway();
     if (choosing) return;
     choosing = true;
     requestAnimationFrame(() => { choosing = false; choose(); });
@@ -215,6 +260,7 @@
     if (!scrolling && window.scrollY === anchorScroll) return;
     scrolling = false;
     if (edge) toEdge();
+    else keepHeld();
     choose();
   });
   // Each section's first report, after the page's first layout, chooses the
@@ -222,5 +268,8 @@
   document.addEventListener("DOMContentLoaded", () => {
     document.querySelectorAll(PART).forEach((section) => sections.observe(section));
   });
-  window.DQ8Anchor = {get section() { return anchor; }};
+  // `keep()`: what changed where a jump puts its target (a replay's
+  // description, whose scroll margin is the player above it) puts a held
+  // target back.
+  window.DQ8Anchor = {get section() { return anchor; }, keep: () => { keepHeld(); }};
 })();

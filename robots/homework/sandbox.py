@@ -1086,12 +1086,16 @@ class Budget:
                 full = time.monotonic() - last_full >= self.interval
                 if full:
                     last_full = time.monotonic()
-                self.written, files = written_by(
-                    self.uid, self.folders, self.places, open_files=full,
-                    folder_seen=writes.watch if writes else None)
-                if self.written >= self.limits.disk or files >= self.limits.files:
-                    self.stop("disk" if self.written >= self.limits.disk else "files")
-                    return
+                # The folders first, a quick look: the open files are a look
+                # at every process on the machine (a while on a busy one),
+                # and the run writes on meanwhile.
+                for open_files in (False, True) if full else (False,):
+                    self.written, files = written_by(
+                        self.uid, self.folders, self.places, open_files=open_files,
+                        folder_seen=writes.watch if writes else None)
+                    if self.written >= self.limits.disk or files >= self.limits.files:
+                        self.stop("disk" if self.written >= self.limits.disk else "files")
+                        return
                 # ... then wait for a write, the next regular look, or the end.
                 if self._wake in select.select(listen, [], [], self.interval)[0]:
                     return
@@ -1314,6 +1318,10 @@ class Sandbox:
                             outcome.timed_out = True
                         else:
                             outcome.stopped_at = why
+                        # Frozen first: counting its processes reads every
+                        # process on the machine, a while on a busy one, and
+                        # a run stopped at a budget must not write on meanwhile.
+                        self._freeze(process)
                         outcome.processes_at_end = self._count(process, held, uid)
                         self._kill(process, uid if box is not None else None)
 
@@ -1389,6 +1397,13 @@ class Sandbox:
         if uid is not None:
             return len(processes_in(uid=uid))
         return len(processes_in(group=process.pid))
+
+    @staticmethod
+    def _freeze(process):
+        try:
+            os.killpg(process.pid, signal.SIGSTOP)   # bwrap (or the runner) and its group
+        except OSError:
+            pass   # it ended just now
 
     @staticmethod
     def _kill(process, uid=None):

@@ -213,7 +213,9 @@ class Player {
   // before anything is drawn: no layout is forced.
   keepDescriptionMargin() {
     const above = this.description.getBoundingClientRect().top - this.root.getBoundingClientRect().top;
+    if (this.description.style.scrollMarginTop === `${above}px`) return;
     this.description.style.scrollMarginTop = `${above}px`;
+    window.DQ8Anchor?.keep?.();      // book/_static/dq8.js: a link's jump to it, held
   }
 
   resetView() {

@@ -396,3 +396,42 @@ def test_end_and_home_land_at_the_ends_and_start_what_is_there(browser, site, fi
         _replays_in_view_start(reader, "Home", set())
     finally:
         reader.close()
+
+
+def test_a_link_jump_holds_its_target_when_the_view_moves_as_the_sections_render(browser, site):
+    """On a busy machine the browser's own anchoring moved the view in the
+    same frame as a section above took its real height, and the Contents'
+    target ended under the header (a CI run beside a CPU hog). Here both
+    happen in one task after a click on a Contents entry: the section above
+    grows by 300 px and the view moves by 79 px, as that anchoring moved it.
+    The target is back where the jump put it once the page settles."""
+    reader = Reader(browser, site, LESSON, READING_LAPTOP)
+    try:
+        page = reader.page
+        hrefs = page.locator("#pst-page-toc-nav > ul > li > a[href^='#']").evaluate_all(
+            "(links) => links.map(a => a.getAttribute('href'))")
+        href = hrefs[3]
+        name = href[1:]
+        page.evaluate("(id) => document.getElementById(id).dataset.dq8Jump = id", name)
+        reader.settle()
+        page.locator(f".bd-sidebar-secondary a[href='{href}']").click()
+        reader.settle(name)
+        landed = reader.where(name)
+        assert 0 <= landed["top"] < landed["height"], landed
+        page.evaluate("""(name) => {
+          const target = DQ8Jumps.target(name);
+          const above = target.closest(%r).previousElementSibling;
+          const pad = document.createElement('div');
+          pad.style.height = '300px';
+          pad.style.overflowAnchor = 'none';
+          above.style.overflowAnchor = 'none';
+          above.append(pad);
+          window.scrollBy(0, 79);
+        }""" % SECTIONS, name)
+        reader.settle(name)
+        at = reader.where(name)
+        assert abs(at["top"] - landed["top"]) <= 1, (
+            f"{LESSON}: after a Contents click to {name}, the section above grew and the view "
+            f"moved in one frame: the target went from {landed['top']} px to {at['top']} px ({at})")
+    finally:
+        reader.close()
