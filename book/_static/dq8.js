@@ -191,7 +191,7 @@
   for (const type of ["wheel", "pointerdown", "touchstart"]) {
     addEventListener(type, () => { edge = null; }, {passive: true, capture: true});
   }
-  // A link's jump (the Contents, a cross-reference, a fragment, Back) holds
+  // A link's jump (the Contents, a cross-reference, Back: a fragment changed) holds
   // its target where the jump put it, at the line, while the sections it
   // passed take their real heights, until the reader moves. The section
   // anchor alone lost it on a busy machine: the browser's own anchoring then
@@ -204,13 +204,10 @@
     try { return hash.length > 1 ? document.getElementById(decodeURIComponent(hash.slice(1))) : null; }
     catch { return null; }
   };
-  addEventListener("hashchange", () => { held = targetOf(location.hash); });
-  document.addEventListener("click", (event) => {
-    const link = event.target.closest?.("a[href^='#']");
-    if (link && event.button === 0 && !(event.ctrlKey || event.metaKey || event.shiftKey || event.altKey)) {
-      held = targetOf(link.getAttribute("href"));
-    }
-  }, true);
+  // Only a jump that happened: a click a script took over (a solution's
+  // title link opens the solution, book/_static/dq8-folds.js) changes no
+  // fragment. Put back at once too: the sections may have rendered already.
+  addEventListener("hashchange", () => { held = targetOf(location.hash); keepHeld(); });
   const moves = (event) => { if (!event.target.closest?.("dialog")) held = null; };
   addEventListener("pointerdown", moves, {passive: true, capture: true});
   addEventListener("touchstart", moves, {passive: true, capture: true});
